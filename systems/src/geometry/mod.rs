@@ -1,0 +1,1 @@
+//! Wall geometry: triangle meshes, mesh files, procedural tester geometry, particle–triangle contact.
