@@ -4,8 +4,21 @@
 //! (contact laws, integrators, geometry kernels) and the systems that apply them.
 //! Everything is SI inside (metres, seconds, kilograms, newtons).
 
+pub mod checks;
+pub mod components;
+pub mod contact;
+pub mod forces;
 pub mod geometry;
+pub mod integrate;
+pub mod material;
+pub mod neighbour;
 pub mod output;
+pub mod resources;
+pub mod sets;
+pub mod stats;
+pub mod store;
+pub mod timing;
+pub mod walls;
 
 /// Double-precision 3-vector used for every position, velocity and force.
 pub type Vec3 = glam::DVec3;

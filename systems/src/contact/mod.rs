@@ -1,0 +1,5 @@
+//! Contact laws (pure functions) and the contact passes that apply them.
+
+pub mod lsd;
+pub mod pass;
+pub mod system;

@@ -1,0 +1,201 @@
+//! The LSD contact passes over the dense store: particle–particle pairs and
+//! particle–wall entries, in parallel, writing per-contact results; then the
+//! deterministic gather of those results into per-particle forces and body loads.
+
+use super::lsd::{contact_torque, contact_velocity, normal_force_magnitude, tangential_force, TangentialLaw};
+use crate::material::PairTable;
+use crate::neighbour::list::PairList;
+use crate::neighbour::walls::WallList;
+use crate::store::{DisjointSlice, ParticleStore};
+use crate::walls::{BodyLoad, WallStore};
+use crate::Vec3;
+use rayon::prelude::*;
+
+/// Options of the LSD passes.
+#[derive(Clone, Copy, Debug)]
+pub struct LsdOptions {
+    /// Time step used to advance tangential springs (0 while priming), s.
+    pub spring_dt: f64,
+    /// Clamp the damped normal force at zero.
+    pub clamp_tension: bool,
+}
+
+/// Rows per parallel task: fixed, so results do not depend on the number of threads.
+const ROWS_PER_TASK: usize = 128;
+
+/// The LSD pass over all candidate pairs. Returns the largest overlap / (Ri + Rj).
+pub fn pair_pass(store: &ParticleStore, list: &mut PairList, table: &PairTable, opt: LsdOptions) -> f64 {
+    let rows = list.rows();
+    if rows == 0 {
+        return 0.0;
+    }
+    let row_start = &list.row_start;
+    let partner = &list.partner;
+    let spring = DisjointSlice::new(&mut list.spring);
+    let touching = DisjointSlice::new(&mut list.touching);
+    let force = DisjointSlice::new(&mut list.force);
+    let torque_i = DisjointSlice::new(&mut list.torque_i);
+    let torque_j = DisjointSlice::new(&mut list.torque_j);
+    let normal_force = DisjointSlice::new(&mut list.normal_force);
+    let tasks = rows.div_ceil(ROWS_PER_TASK);
+    (0..tasks)
+        .into_par_iter()
+        .map(|t| {
+            let mut max_ratio = 0.0f64;
+            let r0 = t * ROWS_PER_TASK;
+            let r1 = (r0 + ROWS_PER_TASK).min(rows);
+            for i in r0..r1 {
+                let (xi, vi, wi, ri) = (store.pos[i], store.vel[i], store.omega[i], store.radius[i]);
+                let (mi_inv, mat_i) = (store.inv_mass[i], store.material[i]);
+                for k in row_start[i] as usize..row_start[i + 1] as usize {
+                    let j = partner[k] as usize;
+                    let rj = store.radius[j];
+                    let d = store.pos[j] - xi;
+                    let rsum = ri + rj;
+                    let dist2 = d.length_squared();
+                    // SAFETY: pair k belongs to row i, which only this task visits.
+                    unsafe {
+                        if dist2 >= rsum * rsum {
+                            if *touching.get_mut(k) {
+                                touching.write(k, false);
+                                spring.write(k, Vec3::ZERO);
+                            }
+                            force.write(k, Vec3::ZERO);
+                            torque_i.write(k, Vec3::ZERO);
+                            torque_j.write(k, Vec3::ZERO);
+                            normal_force.write(k, 0.0);
+                            continue;
+                        }
+                        let dist = dist2.sqrt();
+                        let n = if dist > 1e-12 * rsum { d / dist } else { Vec3::Z };
+                        let overlap = rsum - dist;
+                        max_ratio = max_ratio.max(overlap / rsum);
+                        let p = table.get(mat_i, store.material[j]);
+                        let m_red = 1.0 / (mi_inv + store.inv_mass[j]);
+                        let cn = 2.0 * p.gamma * (m_red * p.kn).sqrt();
+                        let v = contact_velocity(vi, store.vel[j], wi, store.omega[j], ri, rj, n);
+                        let vn = v.dot(n);
+                        let vt = v - vn * n;
+                        let fn_mag = normal_force_magnitude(p.kn, cn, overlap, vn, opt.clamp_tension);
+                        let law = TangentialLaw { kt: p.kt, ct: p.ct_over_cn * cn, mu: p.mu };
+                        let s = spring.get_mut(k);
+                        let ft = tangential_force(s, n, vt, opt.spring_dt, &law, fn_mag);
+                        touching.write(k, true);
+                        force.write(k, ft - fn_mag * n);
+                        torque_i.write(k, contact_torque(ri, n, ft));
+                        torque_j.write(k, contact_torque(rj, n, ft));
+                        normal_force.write(k, fn_mag.abs());
+                    }
+                }
+            }
+            max_ratio
+        })
+        .reduce(|| 0.0, f64::max)
+}
+
+/// The LSD pass over all particle–wall entries (the wall has infinite mass). Returns the
+/// largest overlap / radius.
+pub fn wall_pass(
+    store: &ParticleStore,
+    list: &mut WallList,
+    walls: &WallStore,
+    table: &PairTable,
+    opt: LsdOptions,
+) -> f64 {
+    let WallList { particle, wall, spring, touching, force, torque, couple, point, normal_force, .. } = list;
+    (&*particle, &*wall, spring, touching)
+        .into_par_iter()
+        .zip((force, torque, couple, point, normal_force).into_par_iter())
+        .with_min_len(256)
+        .map(|((&i, &w, s, t), (f, tq, cp, pt, nf))| {
+            let i = i as usize;
+            let w = w as usize;
+            let (xi, ri) = (store.pos[i], store.radius[i]);
+            *cp = Vec3::ZERO;
+            let hit = walls.shapes[w].nearest(xi, 2.0 * ri).filter(|sp| sp.distance < ri);
+            let Some(sp) = hit else {
+                *t = false;
+                *s = Vec3::ZERO;
+                *f = Vec3::ZERO;
+                *tq = Vec3::ZERO;
+                *nf = 0.0;
+                return 0.0;
+            };
+            let n = sp.normal;
+            let overlap = ri - sp.distance;
+            let p = table.get(store.material[i], walls.material[w]);
+            let m_red = 1.0 / store.inv_mass[i];
+            let cn = 2.0 * p.gamma * (m_red * p.kn).sqrt();
+            let vw = walls.velocity[w].at(sp.point);
+            let v = contact_velocity(store.vel[i], vw, store.omega[i], Vec3::ZERO, ri, 0.0, n);
+            let vn = v.dot(n);
+            let vt = v - vn * n;
+            let fn_mag = normal_force_magnitude(p.kn, cn, overlap, vn, opt.clamp_tension);
+            let law = TangentialLaw { kt: p.kt, ct: p.ct_over_cn * cn, mu: p.mu };
+            let ft = tangential_force(s, n, vt, opt.spring_dt, &law, fn_mag);
+            *t = true;
+            *f = ft - fn_mag * n;
+            *tq = contact_torque(ri, n, ft);
+            *pt = sp.point;
+            *nf = fn_mag.abs();
+            overlap / ri
+        })
+        .reduce(|| 0.0, f64::max)
+}
+
+/// Sums the per-contact results into `store.force`, `store.torque` and
+/// `store.normal_force` in a fixed order (row pairs, then column pairs, then walls), so
+/// the result is the same for any number of threads.
+pub fn gather(store: &mut ParticleStore, pairs: &PairList, walls: &WallList) {
+    let ParticleStore { force, torque, normal_force, .. } = store;
+    let has_pairs = pairs.rows() == force.len();
+    let has_walls = walls.row_start.len() == force.len() + 1;
+    (force, torque, normal_force).into_par_iter().enumerate().with_min_len(512).for_each(|(i, (f, t, nf))| {
+        let (mut fs, mut ts, mut ns) = (Vec3::ZERO, Vec3::ZERO, 0.0);
+        if has_pairs {
+            for k in pairs.row(i) {
+                fs += pairs.force[k];
+                ts += pairs.torque_i[k];
+                ns += pairs.normal_force[k];
+            }
+            for q in pairs.col_start[i] as usize..pairs.col_start[i + 1] as usize {
+                let k = pairs.col_pair[q] as usize;
+                fs -= pairs.force[k];
+                ts += pairs.torque_j[k];
+                ns += pairs.normal_force[k];
+            }
+        }
+        if has_walls {
+            for k in walls.row(i) {
+                fs += walls.force[k];
+                ts += walls.torque[k] + walls.couple[k];
+                ns += walls.normal_force[k];
+            }
+        }
+        *f = fs;
+        *t = ts;
+        *nf = ns;
+    });
+}
+
+/// Sums the reactions of every wall entry into each body's load (sequential, fixed order).
+pub fn body_loads(walls: &mut WallStore, list: &WallList) {
+    for l in walls.load.iter_mut() {
+        *l = BodyLoad::default();
+    }
+    for k in 0..list.len() {
+        if !list.touching[k] {
+            continue;
+        }
+        let w = list.wall[k] as usize;
+        let v = walls.velocity[w];
+        let f = -list.force[k];
+        let t = (list.point[k] - v.origin).cross(f) - list.couple[k];
+        let load = &mut walls.load[w];
+        load.force += f;
+        load.torque += t;
+    }
+    for (l, v) in walls.load.iter_mut().zip(&walls.velocity) {
+        l.power = -(l.force.dot(v.linear) + l.torque.dot(v.angular));
+    }
+}

@@ -1,0 +1,54 @@
+//! Systems of the contact stage: the LSD passes, the gather into particle forces, and
+//! the write-back into the ECS `Force`/`Torque` components.
+
+use super::pass::{body_loads, gather, pair_pass, wall_pass, LsdOptions};
+use crate::components::{Force, Slot, Torque};
+use crate::material::PairTable;
+use crate::neighbour::system::ContactLists;
+use crate::resources::{Counters, PhysicsSettings, Priming, SimTime};
+use crate::store::ParticleStore;
+use crate::walls::{BodyLoad, WallBody, WallStore};
+use bevy_ecs::prelude::*;
+
+/// LSD particle–particle and particle–wall contacts (thesis eq. 1.13–1.18, 1.21).
+pub fn lsd_contacts(
+    store: Res<ParticleStore>,
+    mut lists: ResMut<ContactLists>,
+    walls: Res<WallStore>,
+    table: Res<PairTable>,
+    time: Res<SimTime>,
+    physics: Res<PhysicsSettings>,
+    priming: Res<Priming>,
+    mut counters: ResMut<Counters>,
+) {
+    let opt = LsdOptions { spring_dt: if priming.0 { 0.0 } else { time.dt }, clamp_tension: physics.clamp_normal_tension };
+    let lists = &mut *lists;
+    let a = pair_pass(&store, &mut lists.pairs, &table, opt);
+    let b = wall_pass(&store, &mut lists.walls, &walls, &table, opt);
+    counters.step_max_overlap_ratio = a.max(0.5 * b);
+    counters.max_overlap_ratio = counters.max_overlap_ratio.max(counters.step_max_overlap_ratio);
+}
+
+/// Sums per-contact results into the store's per-particle forces and the body loads.
+pub fn gather_contact_forces(mut store: ResMut<ParticleStore>, lists: Res<ContactLists>, mut walls: ResMut<WallStore>) {
+    gather(&mut store, &lists.pairs, &lists.walls);
+    body_loads(&mut walls, &lists.walls);
+}
+
+/// Adds the gathered contact forces to the ECS components.
+pub fn write_back_forces(store: Res<ParticleStore>, mut q: Query<(&Slot, &mut Force, &mut Torque)>) {
+    for (slot, mut f, mut t) in &mut q {
+        let s = slot.0 as usize;
+        f.0 += store.force[s];
+        t.0 += store.torque[s];
+    }
+}
+
+/// Copies the body loads of the step into the wall entities' `BodyLoad`.
+pub fn write_back_body_loads(walls: Res<WallStore>, mut q: Query<(&WallBody, &mut BodyLoad)>) {
+    for (w, mut l) in &mut q {
+        if let Some(load) = walls.load.get(w.index as usize) {
+            *l = *load;
+        }
+    }
+}

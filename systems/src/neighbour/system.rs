@@ -1,0 +1,206 @@
+//! The neighbour stage's systems: refresh the dense store from the ECS every step and
+//! rebuild the candidate lists when the rebuild rule says so.
+
+use super::grid::{sort_by_cell, CellGrid};
+use super::list::{PairList, NO_SLOT};
+use super::walls::WallList;
+use super::{NeighbourSettings, RebuildRule};
+use crate::components::*;
+use crate::material::PairTable;
+use crate::resources::Counters;
+use crate::store::ParticleStore;
+use crate::walls::{BodyVelocity, WallBody, WallStore};
+use crate::Vec3;
+use bevy_ecs::prelude::*;
+
+/// The candidate lists and their build state.
+#[derive(Resource, Default, Debug, Clone)]
+pub struct ContactLists {
+    /// Particle–particle pairs.
+    pub pairs: PairList,
+    /// Particle–wall entries.
+    pub walls: WallList,
+    /// The grid of the last build.
+    pub grid: CellGrid,
+    /// Steps since the last build.
+    pub steps_since_build: u32,
+    /// Force a rebuild at the next step (set when particles are added or removed).
+    pub dirty: bool,
+    /// Whether a fixed-interval rule has been seen to miss the skin (warned once).
+    pub warned_skin: bool,
+}
+
+/// Per-particle extra interaction range (cohesive zone) for the search, m.
+pub fn search_reach(table: &PairTable, material: &[u16], radius: &[f64]) -> Vec<f64> {
+    if !table.any_cohesion() {
+        return vec![0.0; radius.len()];
+    }
+    material.iter().zip(radius).map(|(&m, &r)| table.cohesive_zone(m, r)).collect()
+}
+
+/// Copies wall geometry and velocities into the [`WallStore`].
+pub fn refresh_wall_store(walls: Query<(&WallBody, &BodyVelocity, &MaterialId)>, mut store: ResMut<WallStore>) {
+    let n = walls.iter().map(|(w, _, _)| w.index as usize + 1).max().unwrap_or(0);
+    if store.len() != n {
+        *store = WallStore {
+            shapes: Vec::with_capacity(n),
+            material: vec![0; n],
+            velocity: vec![BodyVelocity::default(); n],
+            load: vec![Default::default(); n],
+            moved_since_build: vec![0.0; n],
+        };
+        store.shapes = walls.iter().map(|(w, _, _)| w.shape).collect();
+    }
+    for (w, v, m) in &walls {
+        let i = w.index as usize;
+        store.shapes[i] = w.shape;
+        store.velocity[i] = *v;
+        store.material[i] = m.0;
+    }
+}
+
+/// Type of the particle query the neighbour stage reads.
+pub type ParticleStateQuery<'w, 's> = Query<
+    'w,
+    's,
+    (Entity, &'static Particle, &'static mut Slot, &'static Position, &'static Velocity, &'static AngularVelocity, &'static Radius, &'static Mass, &'static MaterialId),
+>;
+
+/// Refreshes the store from the ECS and rebuilds the lists when the rule asks for it.
+#[allow(clippy::too_many_arguments)]
+pub fn refresh_store_and_lists(
+    mut particles: ParticleStateQuery,
+    added: Query<(), Added<Particle>>,
+    mut removed: RemovedComponents<Particle>,
+    settings: Res<NeighbourSettings>,
+    table: Res<PairTable>,
+    walls: Res<WallStore>,
+    mut store: ResMut<ParticleStore>,
+    mut lists: ResMut<ContactLists>,
+    mut counters: ResMut<Counters>,
+) {
+    let changed = !added.is_empty() || removed.read().count() > 0 || particles.iter().len() != store.len();
+    if !changed && !lists.dirty {
+        for (_, _, slot, x, v, w, ..) in &particles {
+            let s = slot.0 as usize;
+            store.pos[s] = x.0;
+            store.vel[s] = v.0;
+            store.omega[s] = w.0;
+        }
+        lists.steps_since_build += 1;
+        let due = match settings.rule {
+            RebuildRule::Displacement => {
+                let wall_move = walls.moved_since_build.iter().copied().fold(0.0, f64::max);
+                store.max_displacement_since_build() + wall_move > 0.5 * settings.skin
+            }
+            RebuildRule::Every(n) => {
+                if !lists.warned_skin && store.max_displacement_since_build() > 0.5 * settings.skin {
+                    lists.warned_skin = true;
+                    tracing::warn!(
+                        "a particle moved more than half the skin ({:.3e} m) before the fixed-interval rebuild \
+                         (every {n} steps): contacts may be missed; use the displacement rule or a larger skin",
+                        0.5 * settings.skin
+                    );
+                }
+                lists.steps_since_build >= n
+            }
+        };
+        if !due {
+            return;
+        }
+    }
+    rebuild(&mut particles, &settings, &table, &walls, &mut store, &mut lists);
+    counters.neighbour_builds += 1;
+}
+
+/// Rebuilds the store order (sorted by cell) and both candidate lists from the ECS
+/// state, carrying the contact history of persisting contacts over.
+pub fn rebuild(
+    particles: &mut ParticleStateQuery,
+    settings: &NeighbourSettings,
+    table: &PairTable,
+    walls: &WallStore,
+    store: &mut ParticleStore,
+    lists: &mut ContactLists,
+) {
+    struct Row {
+        entity: Entity,
+        id: u64,
+        old: u32,
+        x: Vec3,
+        v: Vec3,
+        w: Vec3,
+        r: f64,
+        m: Mass,
+        mat: u16,
+    }
+    let rows: Vec<Row> = particles
+        .iter()
+        .map(|(e, p, s, x, v, w, r, m, mat)| Row { entity: e, id: p.id, old: s.0, x: x.0, v: v.0, w: w.0, r: r.0, m: *m, mat: mat.0 })
+        .collect();
+    let old_len = store.len() as u32;
+    let pos: Vec<Vec3> = rows.iter().map(|r| r.x).collect();
+    let ids: Vec<u64> = rows.iter().map(|r| r.id).collect();
+    let radii: Vec<f64> = rows.iter().map(|r| r.r).collect();
+    let mats: Vec<u16> = rows.iter().map(|r| r.mat).collect();
+    let reach_unsorted = search_reach(table, &mats, &radii);
+    let rmax = radii.iter().copied().fold(0.0, f64::max);
+    let emax = reach_unsorted.iter().copied().fold(0.0, f64::max);
+    let mut grid = CellGrid::covering(&pos, 2.0 * (rmax + emax) + settings.skin);
+    let perm = sort_by_cell(&mut grid, &pos, &ids);
+
+    let n = rows.len();
+    let mut old_slot = Vec::with_capacity(n);
+    *store = ParticleStore {
+        entity: Vec::with_capacity(n),
+        id: Vec::with_capacity(n),
+        pos: Vec::with_capacity(n),
+        vel: Vec::with_capacity(n),
+        omega: Vec::with_capacity(n),
+        radius: Vec::with_capacity(n),
+        inv_mass: Vec::with_capacity(n),
+        inv_inertia: Vec::with_capacity(n),
+        material: Vec::with_capacity(n),
+        force: vec![Vec3::ZERO; n],
+        torque: vec![Vec3::ZERO; n],
+        normal_force: vec![0.0; n],
+        pos_at_build: Vec::with_capacity(n),
+    };
+    let mut reach = Vec::with_capacity(n);
+    for &p in &perm {
+        let r = &rows[p as usize];
+        store.entity.push(r.entity);
+        store.id.push(r.id);
+        store.pos.push(r.x);
+        store.vel.push(r.v);
+        store.omega.push(r.w);
+        store.radius.push(r.r);
+        store.inv_mass.push(r.m.inv_mass);
+        store.inv_inertia.push(r.m.inv_inertia);
+        store.material.push(r.mat);
+        store.pos_at_build.push(r.x);
+        reach.push(reach_unsorted[p as usize]);
+        old_slot.push(if r.old < old_len { r.old } else { NO_SLOT });
+    }
+    for (new, &p) in perm.iter().enumerate() {
+        if let Ok((.., mut slot, _, _, _, _, _, _)) = particles.get_mut(rows[p as usize].entity) {
+            slot.0 = new as u32;
+        }
+    }
+    let mut pairs = PairList::build(&grid, &store.pos, &store.radius, &reach, settings.skin);
+    pairs.carry_history_from(&lists.pairs, &old_slot);
+    let mut wall_list = WallList::build(&store.pos, &store.radius, &reach, settings.skin, &walls.shapes);
+    wall_list.carry_history_from(&lists.walls, &old_slot);
+    lists.pairs = pairs;
+    lists.walls = wall_list;
+    lists.grid = grid;
+    lists.steps_since_build = 0;
+    lists.dirty = false;
+}
+
+/// Resets the wall displacement bounds after a build.
+pub fn reset_wall_motion(lists: Res<ContactLists>, mut walls: ResMut<WallStore>) {
+    if lists.steps_since_build == 0 {
+        walls.moved_since_build.iter_mut().for_each(|m| *m = 0.0);
+    }
+}

@@ -1,0 +1,113 @@
+//! Logged quantities (the GFX log file): particle count, overlaps, mean speeds, kinetic
+//! energy, sampled at a cadence into a series the run driver writes out.
+
+use crate::components::{AngularVelocity, Mass, Radius, Velocity};
+use crate::neighbour::system::ContactLists;
+use crate::resources::SimTime;
+use crate::store::ParticleStore;
+use bevy_ecs::prelude::*;
+use serde::Serialize;
+
+/// One row of log.csv.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+pub struct LogRow {
+    /// Time, s.
+    pub time: f64,
+    /// Particles in the domain.
+    pub particles: usize,
+    /// Contacts (touching pairs and wall contacts).
+    pub contacts: usize,
+    /// Mean overlap / (Ri + Rj) over touching pairs.
+    pub mean_overlap_ratio: f64,
+    /// Largest overlap / (Ri + Rj) over touching pairs.
+    pub max_overlap_ratio: f64,
+    /// Mean |v|, m/s.
+    pub mean_speed: f64,
+    /// Mean |ω|, rad/s.
+    pub mean_spin: f64,
+    /// Total kinetic energy (translation + rotation), J.
+    pub kinetic_energy: f64,
+}
+
+/// Sampling cadence and collected rows of the log.
+#[derive(Resource, Clone, Debug, Default)]
+pub struct LogSeries {
+    /// Interval between rows, s (0 = never).
+    pub interval: f64,
+    /// Time of the next row, s.
+    pub next: f64,
+    /// Rows not yet written by the driver.
+    pub rows: Vec<LogRow>,
+}
+
+/// Kinetic energy of a sphere: ½ m v² + ½ I ω².
+pub fn kinetic_energy(m: &Mass, r: f64, v: crate::Vec3, w: crate::Vec3) -> f64 {
+    0.5 * m.mass * v.length_squared() + 0.5 * 0.4 * m.mass * r * r * w.length_squared()
+}
+
+/// Mean and largest overlap ratio over touching pairs, and the number of contacts.
+pub fn overlap_stats(store: &ParticleStore, lists: &ContactLists) -> (usize, f64, f64) {
+    let (mut n, mut sum, mut max) = (0usize, 0.0, 0.0f64);
+    let p = &lists.pairs;
+    for i in 0..p.rows().min(store.len()) {
+        for k in p.row(i) {
+            if p.touching[k] {
+                let j = p.partner[k] as usize;
+                let rs = store.radius[i] + store.radius[j];
+                let ov = (rs - (store.pos[j] - store.pos[i]).length()) / rs;
+                n += 1;
+                sum += ov;
+                max = max.max(ov);
+            }
+        }
+    }
+    let wall_contacts = lists.walls.touching.iter().filter(|t| **t).count();
+    (n + wall_contacts, if n > 0 { sum / n as f64 } else { 0.0 }, max)
+}
+
+/// Computes one log row from the current state.
+pub fn log_row(
+    time: f64,
+    store: &ParticleStore,
+    lists: &ContactLists,
+    q: &Query<(&Mass, &Radius, &Velocity, &AngularVelocity)>,
+) -> LogRow {
+    let (contacts, mean_ov, max_ov) = overlap_stats(store, lists);
+    let (mut n, mut sv, mut sw, mut ke) = (0usize, 0.0, 0.0, 0.0);
+    for (m, r, v, w) in q {
+        n += 1;
+        sv += v.0.length();
+        sw += w.0.length();
+        ke += kinetic_energy(m, r.0, v.0, w.0);
+    }
+    let nf = n.max(1) as f64;
+    LogRow {
+        time,
+        particles: n,
+        contacts,
+        mean_overlap_ratio: mean_ov,
+        max_overlap_ratio: max_ov,
+        mean_speed: sv / nf,
+        mean_spin: sw / nf,
+        kinetic_energy: ke,
+    }
+}
+
+/// Appends a log row when the cadence is due.
+pub fn sample_log(
+    time: Res<SimTime>,
+    store: Res<ParticleStore>,
+    lists: Res<ContactLists>,
+    q: Query<(&Mass, &Radius, &Velocity, &AngularVelocity)>,
+    mut log: ResMut<LogSeries>,
+) {
+    if log.interval <= 0.0 || time.t + 0.5 * time.dt < log.next {
+        return;
+    }
+    let row = log_row(time.t, &store, &lists, &q);
+    log.rows.push(row);
+    log.next += log.interval;
+    while log.next <= time.t {
+        log.next += log.interval;
+    }
+}

@@ -1,0 +1,106 @@
+//! The dense, cell-sorted working copy of particle state that the neighbour and contact
+//! passes read (struct of arrays, indexed by slot), refreshed from the ECS every step.
+
+use crate::Vec3;
+use bevy_ecs::prelude::*;
+
+/// Struct-of-arrays copy of every particle, in slot order.
+#[derive(Resource, Default, Debug, Clone)]
+pub struct ParticleStore {
+    /// Entity of each slot.
+    pub entity: Vec<Entity>,
+    /// Stable particle id of each slot.
+    pub id: Vec<u64>,
+    /// Centre, m.
+    pub pos: Vec<Vec3>,
+    /// Velocity, m/s.
+    pub vel: Vec<Vec3>,
+    /// Spin, rad/s.
+    pub omega: Vec<Vec3>,
+    /// Radius, m.
+    pub radius: Vec<f64>,
+    /// Inverse mass, 1/kg.
+    pub inv_mass: Vec<f64>,
+    /// Inverse moment of inertia.
+    pub inv_inertia: Vec<f64>,
+    /// Material index.
+    pub material: Vec<u16>,
+    /// Contact force of the step, N (gathered from the contact results).
+    pub force: Vec<Vec3>,
+    /// Contact torque of the step, N·m.
+    pub torque: Vec<Vec3>,
+    /// Sum of normal-force magnitudes on the particle this step, N (for outputs).
+    pub normal_force: Vec<f64>,
+    /// Position at the last neighbour-list build, m.
+    pub pos_at_build: Vec<Vec3>,
+}
+
+impl ParticleStore {
+    /// Number of particles.
+    pub fn len(&self) -> usize {
+        self.pos.len()
+    }
+
+    /// Whether there are no particles.
+    pub fn is_empty(&self) -> bool {
+        self.pos.is_empty()
+    }
+
+    /// Largest radius (0 when empty).
+    pub fn max_radius(&self) -> f64 {
+        self.radius.iter().copied().fold(0.0, f64::max)
+    }
+
+    /// Largest displacement since the last neighbour-list build, m.
+    pub fn max_displacement_since_build(&self) -> f64 {
+        use rayon::prelude::*;
+        self.pos
+            .par_iter()
+            .zip(self.pos_at_build.par_iter())
+            .with_min_len(1024)
+            .map(|(p, q)| (*p - *q).length_squared())
+            .reduce(|| 0.0, f64::max)
+            .sqrt()
+    }
+}
+
+/// A slice that parallel tasks write at disjoint indices.
+///
+/// Each task must write only the indices it owns (the contact pass gives each task a
+/// contiguous range of rows, hence of pairs); that is the safety contract.
+pub struct DisjointSlice<'a, T> {
+    ptr: *mut T,
+    len: usize,
+    _life: std::marker::PhantomData<&'a mut [T]>,
+}
+
+unsafe impl<T: Send> Send for DisjointSlice<'_, T> {}
+unsafe impl<T: Send> Sync for DisjointSlice<'_, T> {}
+
+impl<'a, T> DisjointSlice<'a, T> {
+    /// Wraps a mutable slice.
+    pub fn new(s: &'a mut [T]) -> Self {
+        DisjointSlice { ptr: s.as_mut_ptr(), len: s.len(), _life: std::marker::PhantomData }
+    }
+
+    /// Writes `v` at `i`.
+    ///
+    /// # Safety
+    /// No other task may read or write index `i` concurrently.
+    #[inline]
+    pub unsafe fn write(&self, i: usize, v: T) {
+        assert!(i < self.len);
+        unsafe { *self.ptr.add(i) = v };
+    }
+
+    /// Mutable access to index `i`.
+    ///
+    /// # Safety
+    /// No other task may read or write index `i` concurrently.
+    #[inline]
+    #[allow(clippy::mut_from_ref)]
+    pub unsafe fn get_mut(&self, i: usize) -> &mut T {
+        assert!(i < self.len);
+        unsafe { &mut *self.ptr.add(i) }
+    }
+}
