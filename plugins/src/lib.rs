@@ -1,1 +1,27 @@
-//! plugins
+//! powdersim-plugins: one bevy `Plugin` per feature. A scenario is a list of these; a
+//! feature left out is simply not scheduled.
+//!
+//! | plugin | adds |
+//! |---|---|
+//! | [`CorePlugin`] | the `Step` schedule, time, store, neighbour lists, force clearing, guards |
+//! | [`GravityPlugin`] | m g on every particle |
+//! | [`LsdContactPlugin`] | LSD particle–particle and particle–wall contacts, force gather |
+//! | [`IntegratorPlugin`] | the gfx or Verlet update of positions and velocities |
+//! | [`SpinPlugin`] | integration of particle spin (left out: particles do not rotate) |
+//! | [`DomainPlugin`] | removal and counting of particles that leave the domain |
+//! | [`LogPlugin`] | the log series (log.csv) |
+
+mod core;
+mod physics;
+
+pub use core::{CorePlugin, EnabledPlugins};
+pub use physics::{DomainPlugin, GravityPlugin, IntegratorPlugin, LogPlugin, LsdContactPlugin, SpinPlugin};
+
+/// Records a plugin's name in [`EnabledPlugins`] (called from each plugin's `build`).
+pub fn register_plugin_name(app: &mut bevy_app::App, name: &str) {
+    let world = app.world_mut();
+    if !world.contains_resource::<EnabledPlugins>() {
+        world.insert_resource(EnabledPlugins::default());
+    }
+    world.resource_mut::<EnabledPlugins>().0.push(name.to_string());
+}

@@ -7,6 +7,7 @@
 pub mod checks;
 pub mod components;
 pub mod contact;
+pub mod fill;
 pub mod forces;
 pub mod geometry;
 pub mod integrate;
@@ -14,6 +15,7 @@ pub mod material;
 pub mod neighbour;
 pub mod output;
 pub mod resources;
+pub mod restart;
 pub mod sets;
 pub mod stats;
 pub mod store;

@@ -70,8 +70,6 @@ pub type ParticleStateQuery<'w, 's> = Query<
 #[allow(clippy::too_many_arguments)]
 pub fn refresh_store_and_lists(
     mut particles: ParticleStateQuery,
-    added: Query<(), Added<Particle>>,
-    mut removed: RemovedComponents<Particle>,
     settings: Res<NeighbourSettings>,
     table: Res<PairTable>,
     walls: Res<WallStore>,
@@ -79,14 +77,21 @@ pub fn refresh_store_and_lists(
     mut lists: ResMut<ContactLists>,
     mut counters: ResMut<Counters>,
 ) {
-    let changed = !added.is_empty() || removed.read().count() > 0 || particles.iter().len() != store.len();
-    if !changed && !lists.dirty {
-        for (_, _, slot, x, v, w, ..) in &particles {
+    // The store is reused only if it still describes exactly the ECS particles.
+    let mut consistent = !lists.dirty && particles.iter().len() == store.len();
+    if consistent {
+        for (e, _, slot, x, v, w, ..) in &particles {
             let s = slot.0 as usize;
+            if s >= store.len() || store.entity[s] != e {
+                consistent = false;
+                break;
+            }
             store.pos[s] = x.0;
             store.vel[s] = v.0;
             store.omega[s] = w.0;
         }
+    }
+    if consistent {
         lists.steps_since_build += 1;
         let due = match settings.rule {
             RebuildRule::Displacement => {

@@ -1,0 +1,116 @@
+//! Physics feature plugins: gravity, LSD contacts, integrators, spin, domain, log.
+
+use bevy_app::{App, Plugin};
+use bevy_ecs::prelude::*;
+use powdersim_systems::checks::{check_finite, remove_escaped_particles};
+use powdersim_systems::contact::system::lsd_contacts;
+use powdersim_systems::forces::{add_gravity, clear_forces};
+use powdersim_systems::integrate::*;
+use powdersim_systems::resources::{Gravity, Integrator, PhysicsSettings};
+use powdersim_systems::sets::{ContactStage, Step, StepSet};
+use powdersim_systems::stats::{sample_log, LogSeries};
+use powdersim_systems::Vec3;
+
+/// Gravity: adds m g to every particle after the forces are cleared.
+#[derive(Clone, Debug)]
+pub struct GravityPlugin {
+    /// Acceleration, m/s².
+    pub g: Vec3,
+}
+
+impl Plugin for GravityPlugin {
+    fn build(&self, app: &mut App) {
+        crate::register_plugin_name(app, "gravity");
+        app.insert_resource(Gravity(self.g));
+        app.add_systems(Step, add_gravity.after(clear_forces).in_set(StepSet::ExternalForces));
+    }
+}
+
+/// LSD contacts between particles and between particles and walls (eq. 1.13–1.18, 1.21).
+#[derive(Clone, Debug, Default)]
+pub struct LsdContactPlugin;
+
+impl Plugin for LsdContactPlugin {
+    fn build(&self, app: &mut App) {
+        crate::register_plugin_name(app, "lsd_contacts");
+        app.add_systems(Step, lsd_contacts.in_set(ContactStage::Lsd));
+    }
+}
+
+/// Time integration of positions and velocities with the chosen scheme.
+#[derive(Clone, Debug)]
+pub struct IntegratorPlugin {
+    /// The scheme.
+    pub integrator: Integrator,
+}
+
+impl Plugin for IntegratorPlugin {
+    fn build(&self, app: &mut App) {
+        let name = match self.integrator {
+            Integrator::Gfx => "integrator_gfx",
+            Integrator::Verlet => "integrator_verlet",
+        };
+        crate::register_plugin_name(app, name);
+        app.world_mut().resource_mut::<PhysicsSettings>().integrator = self.integrator;
+        match self.integrator {
+            Integrator::Gfx => {
+                app.add_systems(Step, (integrate_gfx, advance_time).chain().in_set(StepSet::Integrate));
+            }
+            Integrator::Verlet => {
+                app.add_systems(Step, verlet_drift.in_set(StepSet::Drift));
+                app.add_systems(Step, (verlet_kick, advance_time).chain().in_set(StepSet::Integrate));
+            }
+        }
+    }
+}
+
+/// Particle spin: integrates the contact torques into angular velocity. Without it,
+/// particles keep ω = 0 (the GFX "particle spin" switch off).
+#[derive(Clone, Debug, Default)]
+pub struct SpinPlugin;
+
+impl Plugin for SpinPlugin {
+    fn build(&self, app: &mut App) {
+        crate::register_plugin_name(app, "spin");
+        let integrator = {
+            let mut s = app.world_mut().resource_mut::<PhysicsSettings>();
+            s.spin = true;
+            s.integrator
+        };
+        match integrator {
+            Integrator::Gfx => {
+                app.add_systems(Step, integrate_spin_gfx.before(advance_time).in_set(StepSet::Integrate));
+            }
+            Integrator::Verlet => {
+                app.add_systems(Step, verlet_spin_first.after(verlet_drift).in_set(StepSet::Drift));
+                app.add_systems(Step, verlet_spin_second.after(verlet_kick).before(advance_time).in_set(StepSet::Integrate));
+            }
+        }
+    }
+}
+
+/// Removes (and counts) particles whose centre leaves the domain box.
+#[derive(Clone, Debug, Default)]
+pub struct DomainPlugin;
+
+impl Plugin for DomainPlugin {
+    fn build(&self, app: &mut App) {
+        crate::register_plugin_name(app, "domain");
+        app.add_systems(Step, remove_escaped_particles.after(check_finite).in_set(StepSet::Checks));
+    }
+}
+
+/// The log series: one row of particle statistics every `interval` seconds.
+#[derive(Clone, Debug)]
+pub struct LogPlugin {
+    /// Interval, s.
+    pub interval: f64,
+}
+
+impl Plugin for LogPlugin {
+    fn build(&self, app: &mut App) {
+        crate::register_plugin_name(app, "log");
+        app.insert_resource(LogSeries { interval: self.interval, next: 0.0, rows: Vec::new() });
+        app.add_systems(Step, sample_log.in_set(StepSet::Statistics));
+    }
+}

@@ -1,0 +1,187 @@
+//! Building a bevy `App` from a scenario: plugins for the enabled features, material,
+//! wall and particle entities.
+
+use crate::scenario::{self, LoadedScenario, ParticleSource, Scenario, ScenarioError};
+use bevy_app::App;
+use powdersim_plugins::*;
+use powdersim_systems::components::{particle_bundle, ParticleSpec};
+use powdersim_systems::fill;
+use powdersim_systems::material::{compile_pair_table, Material, MaterialProps, PairOverrides, PairTable};
+use powdersim_systems::neighbour::NeighbourSettings;
+use powdersim_systems::resources::{Domain, PhysicsSettings};
+use powdersim_systems::restart::{self, RestartFile};
+use powdersim_systems::walls::{BodyLoad, BodyVelocity, WallBody};
+use powdersim_systems::components::MaterialId;
+use std::path::Path;
+
+/// An app built from a scenario, with what the driver needs to know about it.
+pub struct BuiltApp {
+    /// The bevy app (run its `Step` schedule).
+    pub app: App,
+    /// Time step, s.
+    pub dt: f64,
+    /// Shortest collision time, s (if known).
+    pub t_col: Option<f64>,
+    /// Whether the particles came from a restart file (forces already known).
+    pub from_restart: bool,
+    /// Particle count at the start.
+    pub particles_initial: usize,
+}
+
+/// Reads and checks a restart file; errors name the file and the fix.
+pub fn read_restart(path: &Path) -> Result<RestartFile, ScenarioError> {
+    let text = std::fs::read_to_string(path).map_err(|e| {
+        ScenarioError(format!(
+            "{}: cannot read the restart file: {e} (run the fill first, or fix the path in particles: Restart(...))",
+            path.display()
+        ))
+    })?;
+    let file: RestartFile = serde_json::from_str(&text).map_err(|e| {
+        ScenarioError(format!(
+            "{}:{}:{}: not a valid restart file: {e} (a `null` where a number belongs is a NaN written by a failed run)",
+            path.display(),
+            e.line(),
+            e.column()
+        ))
+    })?;
+    if let Some(p) = file.problem() {
+        return Err(ScenarioError(format!("{}: {p}", path.display())));
+    }
+    Ok(file)
+}
+
+/// Material names and properties in index order.
+pub fn material_list(s: &Scenario) -> Vec<(String, MaterialProps)> {
+    s.materials.iter().map(|(k, v)| (k.clone(), v.clone())).collect()
+}
+
+/// Builds the app for `loaded`.
+pub fn build(loaded: &LoadedScenario) -> Result<BuiltApp, ScenarioError> {
+    let s = &loaded.scenario;
+    let restart_file = match &s.particles {
+        ParticleSource::Restart(p) => Some(read_restart(&loaded.resolve(p))?),
+        _ => None,
+    };
+    let rmin = match (&s.particles, &restart_file) {
+        (ParticleSource::Fill(f), _) => f.radius.min(),
+        (ParticleSource::List(l), _) => l.iter().map(|p| p.radius).fold(f64::INFINITY, f64::min),
+        (_, Some(r)) => r.particles.iter().map(|p| p.r).fold(f64::INFINITY, f64::min),
+        _ => f64::INFINITY,
+    };
+    let rmin = if rmin.is_finite() { rmin } else { 1e-3 };
+    let t_col = match &restart_file {
+        Some(r) => {
+            let mut kinds: Vec<(String, f64)> = Vec::new();
+            for p in &r.particles {
+                match kinds.iter_mut().find(|(m, _)| *m == p.material) {
+                    Some(k) => k.1 = k.1.min(p.r),
+                    None => kinds.push((p.material.clone(), p.r)),
+                }
+            }
+            kinds.retain(|(m, _)| s.materials.contains_key(m));
+            scenario::shortest_collision_time_for(s, &kinds)
+        }
+        None => scenario::shortest_collision_time(s),
+    };
+    let dt = scenario::time_step(s, t_col)?;
+
+    let mut app = App::new();
+    let physics = PhysicsSettings {
+        integrator: s.physics.integrator,
+        spin: s.physics.spin,
+        clamp_normal_tension: s.physics.clamp_normal_tension,
+    };
+    app.add_plugins(CorePlugin {
+        dt,
+        neighbour: NeighbourSettings { skin: s.neighbour.skin_over_rmin * rmin, rule: s.neighbour.rebuild },
+        physics,
+        domain: Domain { min: s.domain.min, max: s.domain.max },
+    });
+    if let Some(g) = s.physics.gravity {
+        app.add_plugins(GravityPlugin { g });
+    }
+    app.add_plugins(LsdContactPlugin);
+    app.add_plugins(IntegratorPlugin { integrator: s.physics.integrator });
+    if s.physics.spin {
+        app.add_plugins(SpinPlugin);
+    }
+    app.add_plugins(DomainPlugin);
+    app.add_plugins(LogPlugin { interval: s.output.log_interval });
+
+    // materials
+    let mats = material_list(s);
+    let index = |name: &str| mats.iter().position(|(n, _)| n == name).map(|i| i as u16);
+    let mut overrides = Vec::new();
+    for p in &s.pairs {
+        if let (Some(a), Some(b)) = (index(&p.a), index(&p.b)) {
+            overrides.push((a, b, p.values.clone()));
+        }
+    }
+    let world = app.world_mut();
+    for (i, (name, props)) in mats.iter().enumerate() {
+        world.spawn(Material { name: name.clone(), index: i as u16, props: props.clone() });
+    }
+    world.insert_resource(compile_pair_table(&mats, &overrides));
+    world.insert_resource(PairOverrides(overrides));
+
+    // walls
+    for (i, w) in s.walls.iter().enumerate() {
+        let v = w.velocity.map(|v| BodyVelocity { linear: v.linear, angular: v.angular, origin: v.origin }).unwrap_or_default();
+        let m = index(&w.material).unwrap_or(0);
+        world.spawn((WallBody { name: w.name.clone(), index: i as u16, shape: w.shape }, v, MaterialId(m), BodyLoad::default()));
+    }
+    world.run_system_cached(powdersim_systems::neighbour::system::refresh_wall_store).map_err(|e| {
+        ScenarioError(format!("internal error preparing walls: {e}"))
+    })?;
+
+    // particles
+    let table = world.resource::<PairTable>().clone();
+    let density = |m: u16| table.density[m as usize];
+    let mut count = 0usize;
+    match (&s.particles, restart_file) {
+        (ParticleSource::List(list), _) => {
+            for (i, p) in list.iter().enumerate() {
+                let m = index(&p.material).unwrap_or(0);
+                world.spawn(particle_bundle(&ParticleSpec {
+                    id: i as u64,
+                    position: p.position,
+                    velocity: p.velocity,
+                    angular_velocity: p.angular_velocity,
+                    radius: p.radius,
+                    density: density(m),
+                    material: m,
+                    group: p.group,
+                }));
+                count += 1;
+            }
+        }
+        (ParticleSource::Fill(f), _) => {
+            let placed = fill::place(&f.region, f.count, &f.radius, s.seed)
+                .map_err(|e| ScenarioError(format!("{}: particles.Fill: {e}", loaded.path.display())))?;
+            let m = index(&f.material).unwrap_or(0);
+            for (i, (x, r)) in placed.into_iter().enumerate() {
+                world.spawn(particle_bundle(&ParticleSpec {
+                    id: i as u64,
+                    position: x,
+                    velocity: f.velocity,
+                    angular_velocity: powdersim_systems::Vec3::ZERO,
+                    radius: r,
+                    density: density(m),
+                    material: m,
+                    group: f.group,
+                }));
+                count += 1;
+            }
+        }
+        (ParticleSource::Restart(p), Some(file)) => {
+            restart::restore(world, &file, Some(dt))
+                .map_err(|e| ScenarioError(format!("{}: {e}", loaded.resolve(p).display())))?;
+            count = file.particles.len();
+            return Ok(BuiltApp { app, dt, t_col, from_restart: true, particles_initial: count });
+        }
+        (ParticleSource::Restart(p), None) => {
+            return Err(ScenarioError(format!("{p}: the restart file could not be read")));
+        }
+    }
+    Ok(BuiltApp { app, dt, t_col, from_restart: false, particles_initial: count })
+}

@@ -1,0 +1,391 @@
+//! The run driver: fill and settle, split, the main run with a progress bar, log and
+//! timing files, restart files on cadence, at the end and on Ctrl-C, and summary.json.
+
+use crate::app::{build, BuiltApp};
+use crate::io::write_atomic;
+use crate::scenario::{LoadedScenario, ParticleSource, SettleSpec};
+use bevy_ecs::prelude::*;
+use powdersim_plugins::EnabledPlugins;
+use powdersim_systems::checks::Halt;
+use powdersim_systems::components::{Mass, Particle, Position, Radius, Velocity};
+use powdersim_systems::neighbour::system::ContactLists;
+use powdersim_systems::resources::{Counters, Integrator, PhysicsSettings, Priming, SimTime};
+use powdersim_systems::restart;
+use powdersim_systems::sets::Step;
+use powdersim_systems::stats::LogSeries;
+use powdersim_systems::timing::{StageTimings, STAGE_NAMES};
+use serde::Serialize;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::time::Instant;
+
+/// Options of one run.
+#[derive(Clone, Debug)]
+pub struct RunOptions {
+    /// Output folder.
+    pub out: PathBuf,
+    /// Show a progress bar.
+    pub progress: bool,
+    /// Set when the run should stop (Ctrl-C).
+    pub interrupt: Arc<AtomicBool>,
+}
+
+/// What ended the fill's settling.
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct FillReport {
+    /// "kinetic_energy" or "max_time".
+    pub ended_by: String,
+    /// Settling time, s.
+    pub settle_time: f64,
+    /// Mean kinetic energy per particle at the end, J.
+    pub mean_kinetic_energy: f64,
+    /// Particles removed by the split.
+    pub removed_by_split: usize,
+    /// Particles after the split.
+    pub particles: usize,
+    /// Height of the highest particle top after the split, m.
+    pub bed_top: f64,
+    /// The restart file written after the fill.
+    pub restart: String,
+}
+
+/// summary.json.
+#[derive(Clone, Debug, Serialize)]
+pub struct Summary {
+    /// Scenario name.
+    pub scenario: String,
+    /// "completed", "interrupted" or "failed: ...".
+    pub status: String,
+    /// Particles at the start of the main run.
+    pub particles_initial: usize,
+    /// Particles at the end.
+    pub particles_final: usize,
+    /// Particles that left the domain (whole run).
+    pub particles_lost: u64,
+    /// Steps of the main run.
+    pub steps: u64,
+    /// Time step, s.
+    pub dt: f64,
+    /// Shortest collision time, s.
+    pub t_col: Option<f64>,
+    /// dt / t_col.
+    pub dt_over_t_col: Option<f64>,
+    /// Simulated time of the main run, s.
+    pub simulated_time: f64,
+    /// Wall time of the main run's stepping, s.
+    pub wall_seconds: f64,
+    /// particles × steps / wall seconds of the main run.
+    pub particle_steps_per_second: f64,
+    /// Rayon threads.
+    pub threads: usize,
+    /// Largest overlap / (Ri + Rj) of the run.
+    pub max_overlap_ratio: f64,
+    /// Neighbour-list builds.
+    pub neighbour_builds: u64,
+    /// Enabled plugins.
+    pub plugins: Vec<String>,
+    /// The fill, if the run made one.
+    pub fill: Option<FillReport>,
+    /// The final restart file.
+    pub restart: String,
+}
+
+/// A simulation being driven.
+pub struct Simulation {
+    /// The app.
+    pub built: BuiltApp,
+    /// The scenario.
+    pub loaded: LoadedScenario,
+}
+
+impl Simulation {
+    /// Builds the app for a scenario.
+    pub fn new(loaded: LoadedScenario) -> Result<Self, crate::scenario::ScenarioError> {
+        Ok(Simulation { built: build(&loaded)?, loaded })
+    }
+
+    /// The world.
+    pub fn world(&mut self) -> &mut World {
+        self.built.app.world_mut()
+    }
+
+    /// Evaluates forces at the current state without advancing (Verlet needs F(t0)).
+    pub fn prime(&mut self) {
+        let w = self.world();
+        w.resource_mut::<Priming>().0 = true;
+        w.run_schedule(Step);
+        w.resource_mut::<Priming>().0 = false;
+    }
+
+    /// Runs one step.
+    #[inline]
+    pub fn step(&mut self) {
+        self.world().run_schedule(Step);
+    }
+
+    /// Number of particles.
+    pub fn particle_count(&mut self) -> usize {
+        let w = self.world();
+        w.query::<&Particle>().iter(w).count()
+    }
+
+    /// Mean kinetic energy per particle (translation + rotation), J.
+    pub fn mean_kinetic_energy(&mut self) -> f64 {
+        let w = self.world();
+        let mut q = w.query::<(&Mass, &Radius, &Velocity, &powdersim_systems::components::AngularVelocity)>();
+        let (mut n, mut e) = (0usize, 0.0);
+        for (m, r, v, om) in q.iter(w) {
+            n += 1;
+            e += powdersim_systems::stats::kinetic_energy(m, r.0, v.0, om.0);
+        }
+        if n == 0 {
+            0.0
+        } else {
+            e / n as f64
+        }
+    }
+
+    /// Writes a restart file atomically.
+    pub fn write_restart(&mut self, path: &Path) -> anyhow::Result<()> {
+        let name = self.loaded.scenario.name.clone();
+        let file = restart::capture(self.world(), &name);
+        let text = serde_json::to_vec(&file)?;
+        write_atomic(path, &text)?;
+        Ok(())
+    }
+
+    /// Halt message set by a guard, if any.
+    pub fn halted(&mut self) -> Option<String> {
+        self.world().resource::<Halt>().0.clone()
+    }
+
+    /// Settles a fill: steps until the mean kinetic energy per particle falls below the
+    /// threshold (after `min_time`) or `max_time` passes.
+    pub fn settle(&mut self, spec: &SettleSpec, opts: &RunOptions) -> (String, f64, f64) {
+        let dt = self.built.dt;
+        let check_every = ((spec.check_interval / dt).round() as u64).max(1);
+        let max_steps = (spec.max_time / dt).ceil() as u64;
+        let min_steps = (spec.min_time / dt).ceil() as u64;
+        let bar = progress_bar(opts.progress, max_steps, "settling");
+        let mut step = 0u64;
+        let mut ended_by = "max_time".to_string();
+        let mut ke = f64::INFINITY;
+        while step < max_steps {
+            self.step();
+            step += 1;
+            if opts.interrupt.load(Ordering::Relaxed) || self.halted().is_some() {
+                ended_by = "interrupted".into();
+                break;
+            }
+            if step % check_every == 0 {
+                ke = self.mean_kinetic_energy();
+                bar.set_position(step);
+                bar.set_message(format!("mean KE {ke:.2e} J"));
+                if step >= min_steps && ke < spec.mean_kinetic_energy {
+                    ended_by = "kinetic_energy".into();
+                    break;
+                }
+            }
+        }
+        bar.finish_and_clear();
+        (ended_by, step as f64 * dt, self.mean_kinetic_energy().min(ke))
+    }
+
+    /// Removes particles whose centre is above `height`; returns how many.
+    pub fn split(&mut self, height: f64) -> usize {
+        let w = self.world();
+        let doomed: Vec<Entity> =
+            w.query::<(Entity, &Position)>().iter(w).filter(|(_, x)| x.0.z > height).map(|(e, _)| e).collect();
+        for e in &doomed {
+            w.despawn(*e);
+        }
+        w.resource_mut::<ContactLists>().dirty = true;
+        doomed.len()
+    }
+
+    /// Height of the highest particle top, m.
+    pub fn bed_top(&mut self) -> f64 {
+        let w = self.world();
+        w.query::<(&Position, &Radius)>().iter(w).map(|(x, r)| x.0.z + r.0).fold(f64::NEG_INFINITY, f64::max)
+    }
+}
+
+fn progress_bar(show: bool, len: u64, what: &str) -> indicatif::ProgressBar {
+    if !show {
+        return indicatif::ProgressBar::hidden();
+    }
+    let bar = indicatif::ProgressBar::new(len);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template(&format!(
+            "{what} [{{bar:30}}] {{percent:>3}}% {{per_sec}} steps, ETA {{eta}} {{msg}}"
+        ))
+        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    bar
+}
+
+/// Runs a scenario to the end (or to an interrupt) and writes every output into
+/// `opts.out`. Returns the summary.
+pub fn run(loaded: LoadedScenario, opts: &RunOptions) -> anyhow::Result<Summary> {
+    std::fs::create_dir_all(&opts.out).map_err(|e| {
+        anyhow::anyhow!("{}: cannot create the output folder: {e} (choose a writable --out)", opts.out.display())
+    })?;
+    let mut sim = Simulation::new(loaded)?;
+    let scenario = sim.loaded.scenario.clone();
+    let dt = sim.built.dt;
+    let mut log_file = LogWriter::create(&opts.out.join("log.csv"))?;
+
+    // Fill, settle, split.
+    let mut fill = None;
+    if let ParticleSource::Fill(f) = &scenario.particles {
+        if sim.world().resource::<PhysicsSettings>().integrator == Integrator::Verlet {
+            sim.prime();
+        }
+        let (ended_by, settle_time, ke) = sim.settle(&f.settle, opts);
+        let removed = f.split_height.map(|h| sim.split(h)).unwrap_or(0);
+        // the fill's own clock restarts at zero for the main run
+        {
+            let w = sim.world();
+            let mut t = w.resource_mut::<SimTime>();
+            t.t = 0.0;
+            t.step = 0;
+            w.resource_mut::<LogSeries>().next = 0.0;
+        }
+        log_file.drain(sim.world())?;
+        let path = opts.out.join("fill.restart.json");
+        // a step so the store and lists reflect the split before capturing
+        sim.world().resource_mut::<Priming>().0 = true;
+        sim.step();
+        sim.world().resource_mut::<Priming>().0 = false;
+        sim.write_restart(&path)?;
+        let particles = sim.particle_count();
+        let bed_top = sim.bed_top();
+        fill = Some(FillReport {
+            ended_by,
+            settle_time,
+            mean_kinetic_energy: ke,
+            removed_by_split: removed,
+            particles,
+            bed_top,
+            restart: path.display().to_string(),
+        });
+    } else if !sim.built.from_restart && sim.world().resource::<PhysicsSettings>().integrator == Integrator::Verlet {
+        sim.prime();
+    }
+
+    // Main run.
+    let particles_initial = sim.particle_count();
+    let steps_total = (scenario.time.duration / dt).round() as u64;
+    let restart_every = scenario.output.restart_interval.map(|i| ((i / dt).round() as u64).max(1));
+    let bar = progress_bar(opts.progress, steps_total, "running");
+    let restart_path = opts.out.join("restart.json");
+    sim.world().insert_resource(StageTimings::default());
+    let start = Instant::now();
+    let mut status = "completed".to_string();
+    let mut steps = 0u64;
+    let mut particle_steps = 0f64;
+    let mut n_now = particles_initial;
+    while steps < steps_total {
+        sim.step();
+        steps += 1;
+        particle_steps += n_now as f64;
+        if steps % 256 == 0 {
+            n_now = sim.particle_count();
+            bar.set_position(steps);
+            let t = sim.world().resource::<SimTime>().t;
+            bar.set_message(format!("t = {t:.4} s, {n_now} particles"));
+            log_file.drain(sim.world())?;
+        }
+        if let Some(msg) = sim.halted() {
+            status = format!("failed: {msg}");
+            break;
+        }
+        if opts.interrupt.load(Ordering::Relaxed) {
+            status = "interrupted".into();
+            break;
+        }
+        if restart_every.is_some_and(|k| steps % k == 0) {
+            sim.write_restart(&restart_path)?;
+        }
+    }
+    let wall = start.elapsed().as_secs_f64();
+    bar.finish_and_clear();
+    log_file.drain(sim.world())?;
+    if !status.starts_with("failed") {
+        sim.write_restart(&restart_path)?;
+    }
+    write_timings(sim.world(), &opts.out.join("timing.csv"), wall)?;
+    let w = sim.world();
+    let counters = *w.resource::<Counters>();
+    let time = *w.resource::<SimTime>();
+    let plugins = w.get_resource::<EnabledPlugins>().map(|p| p.0.clone()).unwrap_or_default();
+    let particles_final = w.query::<&Particle>().iter(w).count();
+    let summary = Summary {
+        scenario: scenario.name.clone(),
+        status,
+        particles_initial,
+        particles_final,
+        particles_lost: counters.particles_lost,
+        steps,
+        dt,
+        t_col: sim.built.t_col,
+        dt_over_t_col: sim.built.t_col.map(|t| dt / t),
+        simulated_time: time.t,
+        wall_seconds: wall,
+        particle_steps_per_second: if wall > 0.0 { particle_steps / wall } else { 0.0 },
+        threads: rayon::current_num_threads(),
+        max_overlap_ratio: counters.max_overlap_ratio,
+        neighbour_builds: counters.neighbour_builds,
+        plugins,
+        fill,
+        restart: restart_path.display().to_string(),
+    };
+    write_atomic(&opts.out.join("summary.json"), &serde_json::to_vec_pretty(&summary)?)?;
+    Ok(summary)
+}
+
+/// Appends log rows to log.csv as they are produced.
+struct LogWriter {
+    file: std::io::BufWriter<std::fs::File>,
+    path: PathBuf,
+}
+
+impl LogWriter {
+    fn create(path: &Path) -> anyhow::Result<Self> {
+        let f = std::fs::File::create(path)
+            .map_err(|e| anyhow::anyhow!("{}: cannot create the log file: {e} (choose a writable --out)", path.display()))?;
+        let mut file = std::io::BufWriter::new(f);
+        writeln!(
+            file,
+            "time_s,particles,contacts,mean_overlap_over_diameter,max_overlap_over_diameter,mean_speed_m_s,mean_spin_rad_s,kinetic_energy_J"
+        )?;
+        Ok(LogWriter { file, path: path.to_path_buf() })
+    }
+
+    fn drain(&mut self, world: &mut World) -> anyhow::Result<()> {
+        let rows = std::mem::take(&mut world.resource_mut::<LogSeries>().rows);
+        for r in rows {
+            writeln!(
+                self.file,
+                "{:.6},{},{},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e}",
+                r.time, r.particles, r.contacts, r.mean_overlap_ratio, r.max_overlap_ratio, r.mean_speed, r.mean_spin, r.kinetic_energy
+            )
+            .map_err(|e| anyhow::anyhow!("{}: write failed: {e} (disk full?)", self.path.display()))?;
+        }
+        self.file.flush().map_err(|e| anyhow::anyhow!("{}: write failed: {e} (disk full?)", self.path.display()))?;
+        Ok(())
+    }
+}
+
+fn write_timings(world: &mut World, path: &Path, wall: f64) -> anyhow::Result<()> {
+    let t = world.resource::<StageTimings>().clone();
+    let mut s = String::from("stage,seconds,fraction_of_stepping\n");
+    for (name, d) in STAGE_NAMES.iter().zip(t.total.iter()) {
+        let secs = d.as_secs_f64();
+        s.push_str(&format!("{name},{secs:.6},{:.4}\n", if wall > 0.0 { secs / wall } else { 0.0 }));
+    }
+    write_atomic(path, s.as_bytes())?;
+    Ok(())
+}

@@ -1,0 +1,205 @@
+//! Scenarios: loading a RON file, `--set path=value` overrides, validation with errors
+//! that name the file, the field and the fix, and the derived time step.
+
+mod overrides;
+pub mod schema;
+
+pub use overrides::apply_overrides;
+pub use schema::*;
+
+use powdersim_systems::contact::lsd::collision_time;
+use std::path::{Path, PathBuf};
+
+/// A scenario that failed to load or validate. The message names the file and field.
+#[derive(Debug, thiserror::Error)]
+#[error("{0}")]
+pub struct ScenarioError(pub String);
+
+/// A loaded, overridden and validated scenario with the file it came from.
+#[derive(Clone, Debug)]
+pub struct LoadedScenario {
+    /// The scenario.
+    pub scenario: Scenario,
+    /// Its file.
+    pub path: PathBuf,
+}
+
+impl LoadedScenario {
+    /// Resolves a path written in the scenario relative to the scenario's folder.
+    pub fn resolve(&self, p: &str) -> PathBuf {
+        let p = Path::new(p);
+        if p.is_absolute() {
+            p.to_path_buf()
+        } else {
+            self.path.parent().unwrap_or(Path::new(".")).join(p)
+        }
+    }
+}
+
+/// Reads, overrides and validates a scenario file.
+pub fn load(path: &Path, sets: &[String]) -> Result<LoadedScenario, ScenarioError> {
+    let text = std::fs::read_to_string(path).map_err(|e| {
+        ScenarioError(format!("{}: cannot read the scenario file: {e} (check the path)", path.display()))
+    })?;
+    let mut scenario = parse(&text, path)?;
+    if !sets.is_empty() {
+        scenario = apply_overrides(&scenario, sets).map_err(|e| ScenarioError(format!("{}: {e}", path.display())))?;
+    }
+    let problems = validate(&scenario);
+    if !problems.is_empty() {
+        return Err(ScenarioError(format!(
+            "{}: the scenario has {} problem(s):\n  - {}",
+            path.display(),
+            problems.len(),
+            problems.join("\n  - ")
+        )));
+    }
+    Ok(LoadedScenario { scenario, path: path.to_path_buf() })
+}
+
+/// Parses RON text; errors carry the file, line and column.
+pub fn parse(text: &str, path: &Path) -> Result<Scenario, ScenarioError> {
+    ron::Options::default().from_str::<Scenario>(text).map_err(|e| {
+        ScenarioError(format!(
+            "{}:{}:{}: {} (see scenarios/README.md for the schema)",
+            path.display(),
+            e.span.start.line,
+            e.span.start.col,
+            e.code
+        ))
+    })
+}
+
+/// Every problem of a scenario, each as "field: problem (fix)".
+pub fn validate(s: &Scenario) -> Vec<String> {
+    let mut out = Vec::new();
+    if s.materials.is_empty() {
+        out.push("materials: no material is defined (add at least one)".into());
+    }
+    for (name, m) in &s.materials {
+        for (field, what) in m.problems() {
+            out.push(format!("materials.{name}.{field}: {what}"));
+        }
+    }
+    let known = |m: &str| s.materials.contains_key(m);
+    let names = || s.materials.keys().cloned().collect::<Vec<_>>().join(", ");
+    for (i, p) in s.pairs.iter().enumerate() {
+        for m in [&p.a, &p.b] {
+            if !known(m) {
+                out.push(format!("pairs[{i}]: unknown material {m:?} (defined: {})", names()));
+            }
+        }
+    }
+    for (i, w) in s.walls.iter().enumerate() {
+        if !known(&w.material) {
+            out.push(format!("walls[{i}] ({}).material: unknown material {:?} (defined: {})", w.name, w.material, names()));
+        }
+        if let Some(p) = w.shape.problem() {
+            out.push(format!("walls[{i}] ({}).shape: {p}", w.name));
+        }
+    }
+    if !(s.time.duration.is_finite() && s.time.duration >= 0.0) {
+        out.push(format!("time.duration: {} must be ≥ 0 s", s.time.duration));
+    }
+    match s.time.dt {
+        DtSpec::Fixed(dt) if !(dt.is_finite() && dt > 0.0) => {
+            out.push(format!("time.dt: Fixed({dt}) must be > 0 s (e.g. Fixed(2e-6) or CollisionFraction(50))"))
+        }
+        DtSpec::CollisionFraction(k) if !(k.is_finite() && k >= 1.0) => {
+            out.push(format!("time.dt: CollisionFraction({k}) must be ≥ 1 (dt = t_col / k; 50 is a safe value)"))
+        }
+        _ => {}
+    }
+    if !(s.neighbour.skin_over_rmin.is_finite() && s.neighbour.skin_over_rmin > 0.0) {
+        out.push("neighbour.skin_over_rmin: must be > 0 (0.3 is a good default)".into());
+    }
+    if let powdersim_systems::neighbour::RebuildRule::Every(0) = s.neighbour.rebuild {
+        out.push("neighbour.rebuild: Every(0) is not allowed (use Every(50) or Displacement)".into());
+    }
+    if !(s.domain.min.cmplt(s.domain.max).all() && s.domain.min.is_finite() && s.domain.max.is_finite()) {
+        out.push("domain: min must be below max in x, y and z".into());
+    }
+    if !(s.output.log_interval.is_finite() && s.output.log_interval >= 0.0) {
+        out.push("output.log_interval: must be ≥ 0 s".into());
+    }
+    match &s.particles {
+        ParticleSource::Fill(f) => {
+            if !known(&f.material) {
+                out.push(format!("particles.Fill.material: unknown material {:?} (defined: {})", f.material, names()));
+            }
+            let (rmin, rmax) = (f.radius.min(), f.radius.max());
+            if !(rmin.is_finite() && rmin > 0.0) || rmax < rmin {
+                out.push(format!(
+                    "particles.Fill.radius: radii must satisfy 0 < min ≤ max (got min = {rmin}, max = {rmax})"
+                ));
+            }
+            if f.count == 0 {
+                out.push("particles.Fill.count: must be ≥ 1".into());
+            }
+            if !f.velocity.is_finite() {
+                out.push("particles.Fill.velocity: must be finite".into());
+            }
+        }
+        ParticleSource::List(list) => {
+            for (i, p) in list.iter().enumerate() {
+                if !known(&p.material) {
+                    out.push(format!("particles.List[{i}].material: unknown material {:?} (defined: {})", p.material, names()));
+                }
+                if !(p.radius.is_finite() && p.radius > 0.0) {
+                    out.push(format!("particles.List[{i}].radius: {} must be > 0 m", p.radius));
+                }
+                if !(p.position.is_finite() && p.velocity.is_finite() && p.angular_velocity.is_finite()) {
+                    out.push(format!("particles.List[{i}]: position, velocity and spin must be finite"));
+                }
+            }
+        }
+        ParticleSource::Restart(_) => {}
+    }
+    out
+}
+
+/// The smallest collision time over the particle sizes and material pairs that can meet
+/// (particle–particle and particle–wall), s, or `None` without particle sizes.
+pub fn shortest_collision_time(s: &Scenario) -> Option<f64> {
+    let sizes: Vec<(String, f64)> = match &s.particles {
+        ParticleSource::Fill(f) => vec![(f.material.clone(), f.radius.min())],
+        ParticleSource::List(l) => l.iter().map(|p| (p.material.clone(), p.radius)).collect(),
+        ParticleSource::Restart(_) => return None,
+    };
+    shortest_collision_time_for(s, &sizes)
+}
+
+/// As [`shortest_collision_time`] for given (material, smallest radius) particle kinds.
+pub fn shortest_collision_time_for(s: &Scenario, sizes: &[(String, f64)]) -> Option<f64> {
+    let materials: Vec<(String, powdersim_systems::material::MaterialProps)> =
+        s.materials.iter().map(|(k, v)| (k.clone(), v.clone())).collect();
+    let table = powdersim_systems::material::compile_pair_table(&materials, &[]);
+    let mass = |m: &str, r: f64| s.materials[m].density * 4.0 / 3.0 * std::f64::consts::PI * r.powi(3);
+    let mut best: Option<f64> = None;
+    let mut consider = |t: f64| best = Some(best.map_or(t, |b: f64| b.min(t)));
+    for (ma, ra) in sizes {
+        let ia = table.index_of(ma)?;
+        for (mb, rb) in sizes {
+            let ib = table.index_of(mb)?;
+            let (m1, m2) = (mass(ma, *ra), mass(mb, *rb));
+            let p = table.get(ia, ib);
+            consider(collision_time(p.restitution, m1 * m2 / (m1 + m2), p.kn));
+        }
+        for w in &s.walls {
+            let iw = table.index_of(&w.material)?;
+            let p = table.get(ia, iw);
+            consider(collision_time(p.restitution, mass(ma, *ra), p.kn));
+        }
+    }
+    best
+}
+
+/// The time step the scenario asks for, given the shortest collision time.
+pub fn time_step(s: &Scenario, t_col: Option<f64>) -> Result<f64, ScenarioError> {
+    match s.time.dt {
+        DtSpec::Fixed(dt) => Ok(dt),
+        DtSpec::CollisionFraction(k) => t_col.map(|t| t / k).ok_or_else(|| {
+            ScenarioError("time.dt: CollisionFraction needs particle sizes; with a Restart source give Fixed(dt)".into())
+        }),
+    }
+}

@@ -1,0 +1,249 @@
+//! The scenario file's schema (RON, SI units): materials, walls, particles, physics
+//! switches, time control, neighbour search and outputs.
+
+use powdersim_systems::fill::{FillRegion, RadiusDistribution};
+use powdersim_systems::material::{MaterialProps, PairOverride};
+use powdersim_systems::neighbour::RebuildRule;
+use powdersim_systems::resources::Integrator;
+use powdersim_systems::walls::analytic::AnalyticShape;
+use powdersim_systems::Vec3;
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+
+/// A whole scenario.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scenario {
+    /// Name, used in reports.
+    pub name: String,
+    /// Free text.
+    #[serde(default)]
+    pub description: String,
+    /// Seed of every random choice (fill placement).
+    #[serde(default)]
+    pub seed: u64,
+    /// Materials by name (their index is their rank in name order).
+    pub materials: BTreeMap<String, MaterialProps>,
+    /// Explicit values for material pairs (others follow the mixing rule).
+    #[serde(default)]
+    pub pairs: Vec<PairSpec>,
+    /// Physics switches.
+    #[serde(default)]
+    pub physics: PhysicsSpec,
+    /// Time control.
+    pub time: TimeSpec,
+    /// Neighbour search.
+    #[serde(default)]
+    pub neighbour: NeighbourSpec,
+    /// Bounding box: particles leaving it are removed and counted.
+    pub domain: DomainSpec,
+    /// Wall bodies.
+    #[serde(default)]
+    pub walls: Vec<WallSpec>,
+    /// Where the particles come from.
+    pub particles: ParticleSource,
+    /// Outputs.
+    #[serde(default)]
+    pub output: OutputSpec,
+}
+
+/// Explicit values for one material pair.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PairSpec {
+    /// First material's name.
+    pub a: String,
+    /// Second material's name.
+    pub b: String,
+    /// The values given.
+    pub values: PairOverride,
+}
+
+/// Physics switches: each `true` adds its plugin.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PhysicsSpec {
+    /// Gravity, m/s² (`None` leaves the gravity plugin out).
+    pub gravity: Option<Vec3>,
+    /// Particle spin (GFX "particle spin enabled").
+    pub spin: bool,
+    /// Integrator.
+    pub integrator: Integrator,
+    /// Clamp the damped normal force at zero (no attraction at the end of a collision).
+    pub clamp_normal_tension: bool,
+}
+
+impl Default for PhysicsSpec {
+    fn default() -> Self {
+        PhysicsSpec { gravity: Some(Vec3::new(0.0, 0.0, -9.81)), spin: true, integrator: Integrator::Gfx, clamp_normal_tension: false }
+    }
+}
+
+/// How the time step is chosen.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub enum DtSpec {
+    /// A fixed step, s.
+    Fixed(f64),
+    /// dt = (shortest collision time) / k.
+    CollisionFraction(f64),
+}
+
+/// Time control.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TimeSpec {
+    /// Simulated duration of the main run (after any fill), s.
+    pub duration: f64,
+    /// Time step.
+    pub dt: DtSpec,
+}
+
+/// Neighbour-search settings.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct NeighbourSpec {
+    /// Skin as a fraction of the smallest particle radius.
+    pub skin_over_rmin: f64,
+    /// Rebuild rule.
+    pub rebuild: RebuildRule,
+}
+
+impl Default for NeighbourSpec {
+    fn default() -> Self {
+        NeighbourSpec { skin_over_rmin: 0.3, rebuild: RebuildRule::Displacement }
+    }
+}
+
+/// Axis-aligned domain box, m.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DomainSpec {
+    /// Lower corner.
+    pub min: Vec3,
+    /// Upper corner.
+    pub max: Vec3,
+}
+
+/// A wall body.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct WallSpec {
+    /// Name.
+    pub name: String,
+    /// Material name.
+    pub material: String,
+    /// Geometry.
+    pub shape: AnalyticShape,
+    /// Constant rigid velocity (translation; rotation about `origin`).
+    #[serde(default)]
+    pub velocity: Option<WallVelocitySpec>,
+}
+
+/// A constant rigid-body velocity.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct WallVelocitySpec {
+    /// Linear velocity, m/s.
+    #[serde(default)]
+    pub linear: Vec3,
+    /// Angular velocity, rad/s.
+    #[serde(default)]
+    pub angular: Vec3,
+    /// Rotation centre, m.
+    #[serde(default)]
+    pub origin: Vec3,
+}
+
+/// Where the particles come from.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub enum ParticleSource {
+    /// Create, settle and optionally split a bed.
+    Fill(FillSpec),
+    /// Continue from a restart file (path relative to the scenario file).
+    Restart(String),
+    /// An explicit list (verification cases).
+    List(Vec<ParticleEntry>),
+}
+
+/// A fill.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FillSpec {
+    /// Region particles are created in.
+    pub region: FillRegion,
+    /// Number of particles.
+    pub count: usize,
+    /// Radius distribution.
+    pub radius: RadiusDistribution,
+    /// Material name.
+    pub material: String,
+    /// Initial velocity, m/s (the thesis uses (0, 0, −0.1)).
+    #[serde(default)]
+    pub velocity: Vec3,
+    /// Group / colour index given to the created particles.
+    #[serde(default)]
+    pub group: u16,
+    /// Settling criterion.
+    #[serde(default)]
+    pub settle: SettleSpec,
+    /// Remove particles whose centre is above this height after settling, m.
+    #[serde(default)]
+    pub split_height: Option<f64>,
+}
+
+/// When a fill counts as settled.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SettleSpec {
+    /// Settled when the mean kinetic energy per particle falls below this, J.
+    pub mean_kinetic_energy: f64,
+    /// Settling never runs longer than this, s.
+    pub max_time: f64,
+    /// Never shorter than this, s (the bed must first fall).
+    pub min_time: f64,
+    /// How often the criterion is evaluated, s.
+    pub check_interval: f64,
+}
+
+impl Default for SettleSpec {
+    fn default() -> Self {
+        SettleSpec { mean_kinetic_energy: 1e-10, max_time: 1.0, min_time: 0.05, check_interval: 0.005 }
+    }
+}
+
+/// One explicitly given particle.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ParticleEntry {
+    /// Centre, m.
+    pub position: Vec3,
+    /// Velocity, m/s.
+    #[serde(default)]
+    pub velocity: Vec3,
+    /// Spin, rad/s.
+    #[serde(default)]
+    pub angular_velocity: Vec3,
+    /// Radius, m.
+    pub radius: f64,
+    /// Material name.
+    pub material: String,
+    /// Group.
+    #[serde(default)]
+    pub group: u16,
+}
+
+/// Output cadences.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct OutputSpec {
+    /// Interval of log.csv rows, s.
+    pub log_interval: f64,
+    /// Interval of restart files during the run, s (one is always written at the end).
+    pub restart_interval: Option<f64>,
+}
+
+impl Default for OutputSpec {
+    fn default() -> Self {
+        OutputSpec { log_interval: 0.01, restart_interval: None }
+    }
+}

@@ -1,0 +1,251 @@
+//! Restart files: the complete state of a run (particles, forces, contact history, the
+//! neighbour-list build state, counters), so that a restarted run continues bit for bit.
+
+use crate::components::*;
+use crate::neighbour::system::{rebuild, ContactLists, ParticleStateQuery};
+use crate::neighbour::NeighbourSettings;
+use crate::material::PairTable;
+use crate::resources::{Counters, SimTime};
+use crate::store::ParticleStore;
+use crate::walls::WallStore;
+use crate::Vec3;
+use bevy_ecs::prelude::*;
+use bevy_ecs::system::SystemState;
+use serde::{Deserialize, Serialize};
+use std::collections::HashMap;
+
+/// Format tag written into every restart file.
+pub const FORMAT: &str = "powdersim-restart";
+/// Current format version.
+pub const VERSION: u32 = 1;
+
+/// One particle's full state.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ParticleRecord {
+    /// Stable id.
+    pub id: u64,
+    /// Centre, m.
+    pub x: Vec3,
+    /// Velocity, m/s.
+    pub v: Vec3,
+    /// Spin, rad/s.
+    pub w: Vec3,
+    /// Force of the last step, N (Verlet needs it).
+    pub f: Vec3,
+    /// Torque of the last step, N·m.
+    pub t: Vec3,
+    /// Radius, m.
+    pub r: f64,
+    /// Mass, kg.
+    pub m: f64,
+    /// Material name.
+    pub material: String,
+    /// Group / colour.
+    pub group: u16,
+    /// Centre at the last neighbour-list build, m.
+    pub x_build: Vec3,
+}
+
+/// Tangential history of one particle–particle contact (spring on `a` from `b`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PairRecord {
+    /// Id of the first particle.
+    pub a: u64,
+    /// Id of the second particle.
+    pub b: u64,
+    /// Tangential spring, m.
+    pub spring: Vec3,
+}
+
+/// Tangential history of one particle–wall contact.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct WallContactRecord {
+    /// Particle id.
+    pub particle: u64,
+    /// Wall body index.
+    pub wall: u16,
+    /// Tangential spring, m.
+    pub spring: Vec3,
+}
+
+/// The whole restart file.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RestartFile {
+    /// Always [`FORMAT`].
+    pub format: String,
+    /// Format version.
+    pub version: u32,
+    /// Name of the scenario that wrote it.
+    pub scenario: String,
+    /// Clock.
+    pub time: SimTime,
+    /// Counters.
+    pub counters: Counters,
+    /// Steps since the last neighbour build.
+    pub steps_since_build: u32,
+    /// Particles in slot order.
+    pub particles: Vec<ParticleRecord>,
+    /// Touching particle pairs.
+    pub pairs: Vec<PairRecord>,
+    /// Touching wall contacts.
+    pub wall_contacts: Vec<WallContactRecord>,
+}
+
+impl RestartFile {
+    /// Checks the file's contents; returns the first problem (with the particle id).
+    pub fn problem(&self) -> Option<String> {
+        if self.format != FORMAT {
+            return Some(format!("not a powdersim restart file (format tag {:?})", self.format));
+        }
+        if self.version != VERSION {
+            return Some(format!("restart format version {} is not supported (this build reads {VERSION})", self.version));
+        }
+        for p in &self.particles {
+            let finite = p.x.is_finite() && p.v.is_finite() && p.w.is_finite() && p.f.is_finite() && p.t.is_finite();
+            if !finite || !p.x_build.is_finite() {
+                return Some(format!("particle {} has a non-finite position, velocity, spin or force", p.id));
+            }
+            if !(p.r > 0.0 && p.r.is_finite()) || !(p.m > 0.0 && p.m.is_finite()) {
+                return Some(format!("particle {} has radius {} and mass {}: both must be > 0", p.id, p.r, p.m));
+            }
+        }
+        None
+    }
+}
+
+/// Captures the world's state into a restart record.
+pub fn capture(world: &mut World, scenario: &str) -> RestartFile {
+    let table = world.resource::<PairTable>().clone();
+    let store = world.resource::<ParticleStore>().clone();
+    let lists = world.resource::<ContactLists>().clone();
+    let mut q = world.query::<(&Particle, &Slot, &Position, &Velocity, &AngularVelocity, &Force, &Torque, &Radius, &Mass, &MaterialId, &Group)>();
+    let mut particles: Vec<(u32, ParticleRecord)> = q
+        .iter(world)
+        .map(|(p, s, x, v, w, f, t, r, m, mat, g)| {
+            let x_build = store.pos_at_build.get(s.0 as usize).copied().unwrap_or(x.0);
+            (
+                s.0,
+                ParticleRecord {
+                    id: p.id,
+                    x: x.0,
+                    v: v.0,
+                    w: w.0,
+                    f: f.0,
+                    t: t.0,
+                    r: r.0,
+                    m: m.mass,
+                    material: table.names.get(mat.0 as usize).cloned().unwrap_or_default(),
+                    group: g.0,
+                    x_build,
+                },
+            )
+        })
+        .collect();
+    particles.sort_by_key(|(s, p)| (*s, p.id));
+    let mut pairs = Vec::new();
+    for i in 0..lists.pairs.rows().min(store.len()) {
+        for k in lists.pairs.row(i) {
+            if lists.pairs.touching[k] {
+                let j = lists.pairs.partner[k] as usize;
+                pairs.push(PairRecord { a: store.id[i], b: store.id[j], spring: lists.pairs.spring[k] });
+            }
+        }
+    }
+    let wall_contacts = (0..lists.walls.len())
+        .filter(|&k| lists.walls.touching[k])
+        .map(|k| WallContactRecord {
+            particle: store.id[lists.walls.particle[k] as usize],
+            wall: lists.walls.wall[k],
+            spring: lists.walls.spring[k],
+        })
+        .collect();
+    RestartFile {
+        format: FORMAT.into(),
+        version: VERSION,
+        scenario: scenario.into(),
+        time: *world.resource::<SimTime>(),
+        counters: *world.resource::<Counters>(),
+        steps_since_build: lists.steps_since_build,
+        particles: particles.into_iter().map(|(_, p)| p).collect(),
+        pairs,
+        wall_contacts,
+    }
+}
+
+/// Spawns the restart's particles into `world` and restores the lists and history.
+///
+/// Materials must already be compiled into the [`PairTable`] (names are matched). The
+/// time step of the scenario is kept if `keep_dt` is given.
+pub fn restore(world: &mut World, file: &RestartFile, keep_dt: Option<f64>) -> Result<(), String> {
+    if let Some(p) = file.problem() {
+        return Err(p);
+    }
+    let table = world.resource::<PairTable>().clone();
+    for p in &file.particles {
+        let mat = table.index_of(&p.material).ok_or_else(|| {
+            format!("particle {} uses material {:?}, which the scenario does not define (it has {:?})", p.id, p.material, table.names)
+        })?;
+        let mass = Mass { mass: p.m, inv_mass: 1.0 / p.m, inv_inertia: 1.0 / (0.4 * p.m * p.r * p.r) };
+        // Positions at the last build first, so the rebuild below reproduces that list.
+        world.spawn((
+            Particle { id: p.id },
+            Radius(p.r),
+            mass,
+            Position(p.x_build),
+            Velocity(p.v),
+            AngularVelocity(p.w),
+            Force(p.f),
+            Torque(p.t),
+            MaterialId(mat),
+            Group(p.group),
+            Slot(u32::MAX),
+        ));
+    }
+    let mut time = file.time;
+    if let Some(dt) = keep_dt {
+        time.dt = dt;
+    }
+    world.insert_resource(time);
+    world.insert_resource(file.counters);
+    let settings = *world.resource::<NeighbourSettings>();
+    let walls = world.resource::<WallStore>().clone();
+    let mut store = std::mem::take(&mut *world.resource_mut::<ParticleStore>());
+    let mut lists = std::mem::take(&mut *world.resource_mut::<ContactLists>());
+    let mut state: SystemState<ParticleStateQuery> = SystemState::new(world);
+    {
+        let Ok(mut q) = state.get_mut(world) else {
+            return Err("internal error: the particle query could not be built".into());
+        };
+        rebuild(&mut q, &settings, &table, &walls, &mut store, &mut lists);
+    }
+    // history
+    let pair_map: HashMap<(u64, u64), Vec3> = file.pairs.iter().map(|r| ((r.a, r.b), r.spring)).collect();
+    for i in 0..lists.pairs.rows() {
+        for k in lists.pairs.row(i) {
+            let (a, b) = (store.id[i], store.id[lists.pairs.partner[k] as usize]);
+            let s = pair_map.get(&(a, b)).copied().or_else(|| pair_map.get(&(b, a)).map(|s| -*s));
+            if let Some(s) = s {
+                lists.pairs.spring[k] = s;
+                lists.pairs.touching[k] = true;
+            }
+        }
+    }
+    let wall_map: HashMap<(u64, u16), Vec3> = file.wall_contacts.iter().map(|r| ((r.particle, r.wall), r.spring)).collect();
+    for k in 0..lists.walls.len() {
+        if let Some(s) = wall_map.get(&(store.id[lists.walls.particle[k] as usize], lists.walls.wall[k])) {
+            lists.walls.spring[k] = *s;
+            lists.walls.touching[k] = true;
+        }
+    }
+    lists.steps_since_build = file.steps_since_build;
+    // real positions
+    let by_id: HashMap<u64, Vec3> = file.particles.iter().map(|p| (p.id, p.x)).collect();
+    let mut q = world.query::<(&Particle, &Slot, &mut Position)>();
+    for (p, s, mut x) in q.iter_mut(world) {
+        x.0 = by_id[&p.id];
+        store.pos[s.0 as usize] = x.0;
+    }
+    world.insert_resource(store);
+    world.insert_resource(lists);
+    Ok(())
+}
