@@ -4,6 +4,7 @@
 //! (contact laws, integrators, geometry kernels) and the systems that apply them.
 //! Everything is SI inside (metres, seconds, kilograms, newtons).
 
+pub mod ft4;
 pub mod geometry;
 pub mod output;
 

@@ -1,0 +1,1 @@
+//! FT4 rheometer analysis: flow energy, FT4 export files, LOWESS smoothing.

@@ -1,0 +1,125 @@
+//! ParaView `.pvd` collection: a list of (time, part, file) entries, rewritten atomically on every addition.
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use super::atomic::write_atomic;
+use super::OutputError;
+
+/// One dataset of a `.pvd` collection.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PvdEntry {
+    /// Simulation time (s).
+    pub time: f64,
+    /// Part number, for several datasets at one time (e.g. particles = 0, walls = 1).
+    pub part: u32,
+    /// File name relative to the `.pvd` file's folder.
+    pub file: String,
+}
+
+/// A `.pvd` time series that is rewritten atomically each time an entry is added,
+/// so a viewer can open it while the simulation is running.
+#[derive(Debug, Clone)]
+pub struct PvdSeries {
+    /// Path of the `.pvd` file.
+    path: PathBuf,
+    /// Entries in the order they were added.
+    entries: Vec<PvdEntry>,
+}
+
+impl PvdSeries {
+    /// A new, empty series to be written at `path` (nothing is written until the first `add`).
+    pub fn new(path: impl Into<PathBuf>) -> Self {
+        PvdSeries {
+            path: path.into(),
+            entries: Vec::new(),
+        }
+    }
+
+    /// The `.pvd` file's path.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    /// The entries so far.
+    pub fn entries(&self) -> &[PvdEntry] {
+        &self.entries
+    }
+
+    /// Adds `file` (relative to the `.pvd` folder) at `time` as part 0 and rewrites the `.pvd`.
+    pub fn add(&mut self, time: f64, file: &str) -> Result<(), OutputError> {
+        self.add_part(time, 0, file)
+    }
+
+    /// Adds `file` at `time` as `part` and rewrites the `.pvd` atomically.
+    ///
+    /// Errors if `time` is not finite, earlier than the last entry's time, or if
+    /// `file` is empty or absolute; on error the series is unchanged.
+    pub fn add_part(&mut self, time: f64, part: u32, file: &str) -> Result<(), OutputError> {
+        let what = format!("'{}'", self.path.display());
+        if !time.is_finite() {
+            return Err(OutputError::invalid(
+                what,
+                format!("time {time} is not finite"),
+            ));
+        }
+        if let Some(last) = self.entries.last() {
+            if time < last.time {
+                return Err(OutputError::invalid(
+                    what,
+                    format!("time {time} s is earlier than the previous entry's {} s: add entries in time order", last.time),
+                ));
+            }
+        }
+        if file.is_empty() || Path::new(file).is_absolute() {
+            return Err(OutputError::invalid(
+                what,
+                format!("file name '{file}' must be non-empty and relative to the .pvd folder"),
+            ));
+        }
+        self.entries.push(PvdEntry {
+            time,
+            part,
+            file: file.to_owned(),
+        });
+        let result = write_atomic(&self.path, pvd_text(&self.entries).as_bytes());
+        if result.is_err() {
+            self.entries.pop();
+        }
+        result
+    }
+}
+
+/// The XML text of a `.pvd` collection with these entries.
+pub fn pvd_text(entries: &[PvdEntry]) -> String {
+    let mut s = String::from(
+        "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\" byte_order=\"LittleEndian\">\n  <Collection>\n",
+    );
+    for e in entries {
+        let _ = writeln!(
+            s,
+            "    <DataSet timestep=\"{:?}\" group=\"\" part=\"{}\" file=\"{}\"/>",
+            e.time,
+            e.part,
+            xml_escape(&e.file)
+        );
+    }
+    s.push_str("  </Collection>\n</VTKFile>\n");
+    s
+}
+
+/// Escapes the five XML special characters for use inside an attribute value.
+pub(crate) fn xml_escape(s: &str) -> String {
+    let mut out = String::with_capacity(s.len());
+    for c in s.chars() {
+        match c {
+            '&' => out.push_str("&amp;"),
+            '<' => out.push_str("&lt;"),
+            '>' => out.push_str("&gt;"),
+            '"' => out.push_str("&quot;"),
+            '\'' => out.push_str("&apos;"),
+            c => out.push(c),
+        }
+    }
+    out
+}
