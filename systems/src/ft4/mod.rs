@@ -1,1 +1,9 @@
-//! FT4 rheometer analysis: flow energy, FT4 export files, LOWESS smoothing.
+//! FT4 rheometer analysis: flow energy (BFE, SE, energy gradient), FT4 export files, LOWESS smoothing.
+//!
+//! Pure functions on plain data, SI units inside; mJ and mm only when reporting.
+
+pub mod energy;
+pub mod experiment;
+pub mod lowess;
+
+pub use energy::{Ft4Error, Ft4Sample, IntervalEnergy, Traverse};
