@@ -4,14 +4,16 @@
 use crate::scenario::{self, LoadedScenario, ParticleSource, Scenario, ScenarioError};
 use bevy_app::App;
 use powdersim_plugins::*;
+use powdersim_systems::components::MaterialId;
 use powdersim_systems::components::{particle_bundle, ParticleSpec};
 use powdersim_systems::fill;
-use powdersim_systems::material::{compile_pair_table, Material, MaterialProps, PairOverrides, PairTable};
+use powdersim_systems::material::{
+    compile_pair_table, Material, MaterialProps, PairOverrides, PairTable,
+};
 use powdersim_systems::neighbour::NeighbourSettings;
 use powdersim_systems::resources::{Domain, PhysicsSettings};
 use powdersim_systems::restart::{self, RestartFile};
 use powdersim_systems::walls::{BodyLoad, BodyVelocity, WallBody};
-use powdersim_systems::components::MaterialId;
 use std::path::Path;
 
 /// An app built from a scenario, with what the driver needs to know about it.
@@ -52,7 +54,10 @@ pub fn read_restart(path: &Path) -> Result<RestartFile, ScenarioError> {
 
 /// Material names and properties in index order.
 pub fn material_list(s: &Scenario) -> Vec<(String, MaterialProps)> {
-    s.materials.iter().map(|(k, v)| (k.clone(), v.clone())).collect()
+    s.materials
+        .iter()
+        .map(|(k, v)| (k.clone(), v.clone()))
+        .collect()
 }
 
 /// Builds the app for `loaded`.
@@ -65,7 +70,11 @@ pub fn build(loaded: &LoadedScenario) -> Result<BuiltApp, ScenarioError> {
     let rmin = match (&s.particles, &restart_file) {
         (ParticleSource::Fill(f), _) => f.radius.min(),
         (ParticleSource::List(l), _) => l.iter().map(|p| p.radius).fold(f64::INFINITY, f64::min),
-        (_, Some(r)) => r.particles.iter().map(|p| p.r).fold(f64::INFINITY, f64::min),
+        (_, Some(r)) => r
+            .particles
+            .iter()
+            .map(|p| p.r)
+            .fold(f64::INFINITY, f64::min),
         _ => f64::INFINITY,
     };
     let rmin = if rmin.is_finite() { rmin } else { 1e-3 };
@@ -93,20 +102,30 @@ pub fn build(loaded: &LoadedScenario) -> Result<BuiltApp, ScenarioError> {
     };
     app.add_plugins(CorePlugin {
         dt,
-        neighbour: NeighbourSettings { skin: s.neighbour.skin_over_rmin * rmin, rule: s.neighbour.rebuild },
+        neighbour: NeighbourSettings {
+            skin: s.neighbour.skin_over_rmin * rmin,
+            rule: s.neighbour.rebuild,
+        },
         physics,
-        domain: Domain { min: s.domain.min, max: s.domain.max },
+        domain: Domain {
+            min: s.domain.min,
+            max: s.domain.max,
+        },
     });
     if let Some(g) = s.physics.gravity {
         app.add_plugins(GravityPlugin { g });
     }
     app.add_plugins(LsdContactPlugin);
-    app.add_plugins(IntegratorPlugin { integrator: s.physics.integrator });
+    app.add_plugins(IntegratorPlugin {
+        integrator: s.physics.integrator,
+    });
     if s.physics.spin {
         app.add_plugins(SpinPlugin);
     }
     app.add_plugins(DomainPlugin);
-    app.add_plugins(LogPlugin { interval: s.output.log_interval });
+    app.add_plugins(LogPlugin {
+        interval: s.output.log_interval,
+    });
 
     // materials
     let mats = material_list(s);
@@ -119,20 +138,40 @@ pub fn build(loaded: &LoadedScenario) -> Result<BuiltApp, ScenarioError> {
     }
     let world = app.world_mut();
     for (i, (name, props)) in mats.iter().enumerate() {
-        world.spawn(Material { name: name.clone(), index: i as u16, props: props.clone() });
+        world.spawn(Material {
+            name: name.clone(),
+            index: i as u16,
+            props: props.clone(),
+        });
     }
     world.insert_resource(compile_pair_table(&mats, &overrides));
     world.insert_resource(PairOverrides(overrides));
 
     // walls
     for (i, w) in s.walls.iter().enumerate() {
-        let v = w.velocity.map(|v| BodyVelocity { linear: v.linear, angular: v.angular, origin: v.origin }).unwrap_or_default();
+        let v = w
+            .velocity
+            .map(|v| BodyVelocity {
+                linear: v.linear,
+                angular: v.angular,
+                origin: v.origin,
+            })
+            .unwrap_or_default();
         let m = index(&w.material).unwrap_or(0);
-        world.spawn((WallBody { name: w.name.clone(), index: i as u16, shape: w.shape }, v, MaterialId(m), BodyLoad::default()));
+        world.spawn((
+            WallBody {
+                name: w.name.clone(),
+                index: i as u16,
+                shape: w.shape,
+            },
+            v,
+            MaterialId(m),
+            BodyLoad::default(),
+        ));
     }
-    world.run_system_cached(powdersim_systems::neighbour::system::refresh_wall_store).map_err(|e| {
-        ScenarioError(format!("internal error preparing walls: {e}"))
-    })?;
+    world
+        .run_system_cached(powdersim_systems::neighbour::system::refresh_wall_store)
+        .map_err(|e| ScenarioError(format!("internal error preparing walls: {e}")))?;
 
     // particles
     let table = world.resource::<PairTable>().clone();
@@ -156,8 +195,9 @@ pub fn build(loaded: &LoadedScenario) -> Result<BuiltApp, ScenarioError> {
             }
         }
         (ParticleSource::Fill(f), _) => {
-            let placed = fill::place(&f.region, f.count, &f.radius, s.seed)
-                .map_err(|e| ScenarioError(format!("{}: particles.Fill: {e}", loaded.path.display())))?;
+            let placed = fill::place(&f.region, f.count, &f.radius, s.seed).map_err(|e| {
+                ScenarioError(format!("{}: particles.Fill: {e}", loaded.path.display()))
+            })?;
             let m = index(&f.material).unwrap_or(0);
             for (i, (x, r)) in placed.into_iter().enumerate() {
                 world.spawn(particle_bundle(&ParticleSpec {
@@ -177,11 +217,25 @@ pub fn build(loaded: &LoadedScenario) -> Result<BuiltApp, ScenarioError> {
             restart::restore(world, &file, Some(dt))
                 .map_err(|e| ScenarioError(format!("{}: {e}", loaded.resolve(p).display())))?;
             count = file.particles.len();
-            return Ok(BuiltApp { app, dt, t_col, from_restart: true, particles_initial: count });
+            return Ok(BuiltApp {
+                app,
+                dt,
+                t_col,
+                from_restart: true,
+                particles_initial: count,
+            });
         }
         (ParticleSource::Restart(p), None) => {
-            return Err(ScenarioError(format!("{p}: the restart file could not be read")));
+            return Err(ScenarioError(format!(
+                "{p}: the restart file could not be read"
+            )));
         }
     }
-    Ok(BuiltApp { app, dt, t_col, from_restart: false, particles_initial: count })
+    Ok(BuiltApp {
+        app,
+        dt,
+        t_col,
+        from_restart: false,
+        particles_initial: count,
+    })
 }

@@ -1,1 +1,214 @@
-fn main(){}
+//! The `powdersim` command line.
+
+use clap::{Parser, Subcommand};
+use powdersim::run::RunOptions;
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+
+#[derive(Parser)]
+#[command(
+    name = "powdersim",
+    version,
+    about = "DEM simulation of powder testers (FT4 rheometer first)"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Run a scenario: writes summary.json, log.csv, timing.csv and restart files into --out.
+    Run {
+        /// Scenario file (RON).
+        scenario: PathBuf,
+        /// Output folder.
+        #[arg(long, default_value = "out")]
+        out: PathBuf,
+        /// Override a scenario field, e.g. --set materials.powder.mu=0.05 (repeatable).
+        #[arg(long = "set", value_name = "PATH=VALUE")]
+        sets: Vec<String>,
+        /// Worker threads (default: all cores).
+        #[arg(long)]
+        threads: Option<usize>,
+        /// Hide the progress bar.
+        #[arg(long)]
+        quiet: bool,
+        /// Run even if `check` finds the time step unsafe.
+        #[arg(long)]
+        force: bool,
+    },
+    /// Validate a scenario without running it.
+    Check {
+        /// Scenario file (RON).
+        scenario: PathBuf,
+        /// Override a scenario field (repeatable).
+        #[arg(long = "set", value_name = "PATH=VALUE")]
+        sets: Vec<String>,
+        /// Print the report as JSON.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Measure particle-steps per second on a settled dense bed.
+    Bench {
+        /// Particles in the bed.
+        #[arg(long, default_value_t = 6000)]
+        particles: usize,
+        /// Worker threads (default: all cores).
+        #[arg(long)]
+        threads: Option<usize>,
+        /// Wall seconds of stepping to measure.
+        #[arg(long, default_value_t = 10.0)]
+        seconds: f64,
+        /// Print one JSON line.
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+/// Runs `f` on a worker of a rayon pool of `threads` threads (default: all cores), so the
+/// step's parallel loops do not pay a cross-thread hand-off each time.
+fn with_pool<T: Send>(threads: Option<usize>, f: impl FnOnce() -> T + Send) -> anyhow::Result<T> {
+    if threads == Some(0) {
+        anyhow::bail!("--threads must be ≥ 1");
+    }
+    let mut b = rayon::ThreadPoolBuilder::new();
+    if let Some(n) = threads {
+        b = b.num_threads(n);
+    }
+    let pool = b
+        .build()
+        .map_err(|e| anyhow::anyhow!("--threads: cannot start the thread pool: {e}"))?;
+    Ok(pool.install(f))
+}
+
+fn main() -> ExitCode {
+    tracing_subscriber_init();
+    let cli = Cli::parse();
+    match real_main(cli) {
+        Ok(code) => code,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::from(2)
+        }
+    }
+}
+
+fn tracing_subscriber_init() {
+    // warnings from the engine go to stderr through `tracing`'s fallback: keep it simple
+}
+
+fn real_main(cli: Cli) -> anyhow::Result<ExitCode> {
+    match cli.command {
+        Command::Run {
+            scenario,
+            out,
+            sets,
+            threads,
+            quiet,
+            force,
+        } => {
+            let loaded = powdersim::scenario::load(&scenario, &sets)?;
+            let report = powdersim::check::check(&loaded);
+            for w in &report.warnings {
+                eprintln!("warning: {w}");
+            }
+            if !report.errors.is_empty() {
+                for e in &report.errors {
+                    eprintln!("error: {e}");
+                }
+                if !force {
+                    eprintln!("refusing to run (pass --force to run anyway)");
+                    return Ok(ExitCode::from(2));
+                }
+            }
+            let interrupt = Arc::new(AtomicBool::new(false));
+            let flag = interrupt.clone();
+            let _ = ctrlc::set_handler(move || flag.store(true, Ordering::Relaxed));
+            let opts = RunOptions {
+                out: out.clone(),
+                progress: !quiet,
+                interrupt,
+            };
+            let s = with_pool(threads, || powdersim::run::run(loaded, &opts))??;
+            println!(
+                "{}: {} after {} steps ({:.4} s simulated) in {:.1} s wall, {:.3e} particle-steps/s on {} threads",
+                s.scenario, s.status, s.steps, s.simulated_time, s.wall_seconds, s.particle_steps_per_second, s.threads
+            );
+            println!(
+                "particles: {} at start, {} at end, {} lost; largest overlap {:.2} % of the diameter",
+                s.particles_initial,
+                s.particles_final,
+                s.particles_lost,
+                100.0 * s.max_overlap_ratio
+            );
+            println!("outputs in {}", out.display());
+            Ok(match s.status.as_str() {
+                "completed" => ExitCode::SUCCESS,
+                "interrupted" => ExitCode::from(130),
+                _ => ExitCode::from(1),
+            })
+        }
+        Command::Check {
+            scenario,
+            sets,
+            json,
+        } => {
+            let loaded = powdersim::scenario::load(&scenario, &sets)?;
+            let r = powdersim::check::check(&loaded);
+            if json {
+                println!("{}", serde_json::to_string(&r)?);
+            } else {
+                println!("scenario {}: {} particles", r.scenario, r.particles);
+                match (r.t_col, r.dt_over_t_col) {
+                    (Some(t), Some(q)) => {
+                        println!("collision time {t:.4e} s, dt {:.4e} s, dt/t_col {q:.4} ({:.1} steps per collision)", r.dt, 1.0 / q)
+                    }
+                    _ => println!("dt {:.4e} s (collision time unknown)", r.dt),
+                }
+                println!(
+                    "estimated memory {:.1} MiB",
+                    r.estimated_memory_bytes as f64 / 1048576.0
+                );
+                for w in &r.warnings {
+                    println!("warning: {w}");
+                }
+                for e in &r.errors {
+                    println!("error: {e}");
+                }
+            }
+            Ok(if r.errors.is_empty() {
+                ExitCode::SUCCESS
+            } else {
+                ExitCode::from(2)
+            })
+        }
+        Command::Bench {
+            particles,
+            threads,
+            seconds,
+            json,
+        } => {
+            let opts = powdersim::bench::BenchOptions {
+                particles,
+                seconds,
+                seed: 1,
+            };
+            let r = with_pool(threads, || powdersim::bench::bench(&opts, !json))??;
+            if json {
+                println!("{}", serde_json::to_string(&r)?);
+            } else {
+                println!(
+                    "{} particles, {} threads: {:.3e} particle-steps/s ({} steps in {:.2} s, {} neighbour builds, {} candidate pairs)",
+                    r.particles, r.threads, r.particle_steps_per_second, r.steps, r.wall_seconds, r.neighbour_builds, r.candidate_pairs
+                );
+                for (stage, secs) in &r.stage_seconds {
+                    println!("  {stage:<16} {:6.1} %", 100.0 * secs / r.wall_seconds);
+                }
+            }
+            Ok(ExitCode::SUCCESS)
+        }
+    }
+}

@@ -103,7 +103,10 @@ pub struct Simulation {
 impl Simulation {
     /// Builds the app for a scenario.
     pub fn new(loaded: LoadedScenario) -> Result<Self, crate::scenario::ScenarioError> {
-        Ok(Simulation { built: build(&loaded)?, loaded })
+        Ok(Simulation {
+            built: build(&loaded)?,
+            loaded,
+        })
     }
 
     /// The world.
@@ -134,7 +137,12 @@ impl Simulation {
     /// Mean kinetic energy per particle (translation + rotation), J.
     pub fn mean_kinetic_energy(&mut self) -> f64 {
         let w = self.world();
-        let mut q = w.query::<(&Mass, &Radius, &Velocity, &powdersim_systems::components::AngularVelocity)>();
+        let mut q = w.query::<(
+            &Mass,
+            &Radius,
+            &Velocity,
+            &powdersim_systems::components::AngularVelocity,
+        )>();
         let (mut n, mut e) = (0usize, 0.0);
         for (m, r, v, om) in q.iter(w) {
             n += 1;
@@ -190,14 +198,22 @@ impl Simulation {
             }
         }
         bar.finish_and_clear();
-        (ended_by, step as f64 * dt, self.mean_kinetic_energy().min(ke))
+        (
+            ended_by,
+            step as f64 * dt,
+            self.mean_kinetic_energy().min(ke),
+        )
     }
 
     /// Removes particles whose centre is above `height`; returns how many.
     pub fn split(&mut self, height: f64) -> usize {
         let w = self.world();
-        let doomed: Vec<Entity> =
-            w.query::<(Entity, &Position)>().iter(w).filter(|(_, x)| x.0.z > height).map(|(e, _)| e).collect();
+        let doomed: Vec<Entity> = w
+            .query::<(Entity, &Position)>()
+            .iter(w)
+            .filter(|(_, x)| x.0.z > height)
+            .map(|(e, _)| e)
+            .collect();
         for e in &doomed {
             w.despawn(*e);
         }
@@ -208,7 +224,10 @@ impl Simulation {
     /// Height of the highest particle top, m.
     pub fn bed_top(&mut self) -> f64 {
         let w = self.world();
-        w.query::<(&Position, &Radius)>().iter(w).map(|(x, r)| x.0.z + r.0).fold(f64::NEG_INFINITY, f64::max)
+        w.query::<(&Position, &Radius)>()
+            .iter(w)
+            .map(|(x, r)| x.0.z + r.0)
+            .fold(f64::NEG_INFINITY, f64::max)
     }
 }
 
@@ -230,7 +249,10 @@ fn progress_bar(show: bool, len: u64, what: &str) -> indicatif::ProgressBar {
 /// `opts.out`. Returns the summary.
 pub fn run(loaded: LoadedScenario, opts: &RunOptions) -> anyhow::Result<Summary> {
     std::fs::create_dir_all(&opts.out).map_err(|e| {
-        anyhow::anyhow!("{}: cannot create the output folder: {e} (choose a writable --out)", opts.out.display())
+        anyhow::anyhow!(
+            "{}: cannot create the output folder: {e} (choose a writable --out)",
+            opts.out.display()
+        )
     })?;
     let mut sim = Simulation::new(loaded)?;
     let scenario = sim.loaded.scenario.clone();
@@ -271,14 +293,19 @@ pub fn run(loaded: LoadedScenario, opts: &RunOptions) -> anyhow::Result<Summary>
             bed_top,
             restart: path.display().to_string(),
         });
-    } else if !sim.built.from_restart && sim.world().resource::<PhysicsSettings>().integrator == Integrator::Verlet {
+    } else if !sim.built.from_restart
+        && sim.world().resource::<PhysicsSettings>().integrator == Integrator::Verlet
+    {
         sim.prime();
     }
 
     // Main run.
     let particles_initial = sim.particle_count();
     let steps_total = (scenario.time.duration / dt).round() as u64;
-    let restart_every = scenario.output.restart_interval.map(|i| ((i / dt).round() as u64).max(1));
+    let restart_every = scenario
+        .output
+        .restart_interval
+        .map(|i| ((i / dt).round() as u64).max(1));
     let bar = progress_bar(opts.progress, steps_total, "running");
     let restart_path = opts.out.join("restart.json");
     sim.world().insert_resource(StageTimings::default());
@@ -320,7 +347,10 @@ pub fn run(loaded: LoadedScenario, opts: &RunOptions) -> anyhow::Result<Summary>
     let w = sim.world();
     let counters = *w.resource::<Counters>();
     let time = *w.resource::<SimTime>();
-    let plugins = w.get_resource::<EnabledPlugins>().map(|p| p.0.clone()).unwrap_or_default();
+    let plugins = w
+        .get_resource::<EnabledPlugins>()
+        .map(|p| p.0.clone())
+        .unwrap_or_default();
     let particles_final = w.query::<&Particle>().iter(w).count();
     let summary = Summary {
         scenario: scenario.name.clone(),
@@ -334,7 +364,11 @@ pub fn run(loaded: LoadedScenario, opts: &RunOptions) -> anyhow::Result<Summary>
         dt_over_t_col: sim.built.t_col.map(|t| dt / t),
         simulated_time: time.t,
         wall_seconds: wall,
-        particle_steps_per_second: if wall > 0.0 { particle_steps / wall } else { 0.0 },
+        particle_steps_per_second: if wall > 0.0 {
+            particle_steps / wall
+        } else {
+            0.0
+        },
         threads: rayon::current_num_threads(),
         max_overlap_ratio: counters.max_overlap_ratio,
         neighbour_builds: counters.neighbour_builds,
@@ -342,7 +376,10 @@ pub fn run(loaded: LoadedScenario, opts: &RunOptions) -> anyhow::Result<Summary>
         fill,
         restart: restart_path.display().to_string(),
     };
-    write_atomic(&opts.out.join("summary.json"), &serde_json::to_vec_pretty(&summary)?)?;
+    write_atomic(
+        &opts.out.join("summary.json"),
+        &serde_json::to_vec_pretty(&summary)?,
+    )?;
     Ok(summary)
 }
 
@@ -354,14 +391,21 @@ struct LogWriter {
 
 impl LogWriter {
     fn create(path: &Path) -> anyhow::Result<Self> {
-        let f = std::fs::File::create(path)
-            .map_err(|e| anyhow::anyhow!("{}: cannot create the log file: {e} (choose a writable --out)", path.display()))?;
+        let f = std::fs::File::create(path).map_err(|e| {
+            anyhow::anyhow!(
+                "{}: cannot create the log file: {e} (choose a writable --out)",
+                path.display()
+            )
+        })?;
         let mut file = std::io::BufWriter::new(f);
         writeln!(
             file,
             "time_s,particles,contacts,mean_overlap_over_diameter,max_overlap_over_diameter,mean_speed_m_s,mean_spin_rad_s,kinetic_energy_J"
         )?;
-        Ok(LogWriter { file, path: path.to_path_buf() })
+        Ok(LogWriter {
+            file,
+            path: path.to_path_buf(),
+        })
     }
 
     fn drain(&mut self, world: &mut World) -> anyhow::Result<()> {
@@ -370,11 +414,22 @@ impl LogWriter {
             writeln!(
                 self.file,
                 "{:.6},{},{},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e}",
-                r.time, r.particles, r.contacts, r.mean_overlap_ratio, r.max_overlap_ratio, r.mean_speed, r.mean_spin, r.kinetic_energy
+                r.time,
+                r.particles,
+                r.contacts,
+                r.mean_overlap_ratio,
+                r.max_overlap_ratio,
+                r.mean_speed,
+                r.mean_spin,
+                r.kinetic_energy
             )
-            .map_err(|e| anyhow::anyhow!("{}: write failed: {e} (disk full?)", self.path.display()))?;
+            .map_err(|e| {
+                anyhow::anyhow!("{}: write failed: {e} (disk full?)", self.path.display())
+            })?;
         }
-        self.file.flush().map_err(|e| anyhow::anyhow!("{}: write failed: {e} (disk full?)", self.path.display()))?;
+        self.file.flush().map_err(|e| {
+            anyhow::anyhow!("{}: write failed: {e} (disk full?)", self.path.display())
+        })?;
         Ok(())
     }
 }
@@ -384,7 +439,10 @@ fn write_timings(world: &mut World, path: &Path, wall: f64) -> anyhow::Result<()
     let mut s = String::from("stage,seconds,fraction_of_stepping\n");
     for (name, d) in STAGE_NAMES.iter().zip(t.total.iter()) {
         let secs = d.as_secs_f64();
-        s.push_str(&format!("{name},{secs:.6},{:.4}\n", if wall > 0.0 { secs / wall } else { 0.0 }));
+        s.push_str(&format!(
+            "{name},{secs:.6},{:.4}\n",
+            if wall > 0.0 { secs / wall } else { 0.0 }
+        ));
     }
     write_atomic(path, s.as_bytes())?;
     Ok(())

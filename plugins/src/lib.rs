@@ -15,7 +15,9 @@ mod core;
 mod physics;
 
 pub use core::{CorePlugin, EnabledPlugins};
-pub use physics::{DomainPlugin, GravityPlugin, IntegratorPlugin, LogPlugin, LsdContactPlugin, SpinPlugin};
+pub use physics::{
+    DomainPlugin, GravityPlugin, IntegratorPlugin, LogPlugin, LsdContactPlugin, SpinPlugin,
+};
 
 /// Records a plugin's name in [`EnabledPlugins`] (called from each plugin's `build`).
 pub fn register_plugin_name(app: &mut bevy_app::App, name: &str) {
@@ -23,5 +25,8 @@ pub fn register_plugin_name(app: &mut bevy_app::App, name: &str) {
     if !world.contains_resource::<EnabledPlugins>() {
         world.insert_resource(EnabledPlugins::default());
     }
-    world.resource_mut::<EnabledPlugins>().0.push(name.to_string());
+    world
+        .resource_mut::<EnabledPlugins>()
+        .0
+        .push(name.to_string());
 }

@@ -22,7 +22,12 @@ impl Plugin for GravityPlugin {
     fn build(&self, app: &mut App) {
         crate::register_plugin_name(app, "gravity");
         app.insert_resource(Gravity(self.g));
-        app.add_systems(Step, add_gravity.after(clear_forces).in_set(StepSet::ExternalForces));
+        app.add_systems(
+            Step,
+            add_gravity
+                .after(clear_forces)
+                .in_set(StepSet::ExternalForces),
+        );
     }
 }
 
@@ -54,11 +59,21 @@ impl Plugin for IntegratorPlugin {
         app.world_mut().resource_mut::<PhysicsSettings>().integrator = self.integrator;
         match self.integrator {
             Integrator::Gfx => {
-                app.add_systems(Step, (integrate_gfx, advance_time).chain().in_set(StepSet::Integrate));
+                app.add_systems(
+                    Step,
+                    (integrate_gfx, advance_time)
+                        .chain()
+                        .in_set(StepSet::Integrate),
+                );
             }
             Integrator::Verlet => {
                 app.add_systems(Step, verlet_drift.in_set(StepSet::Drift));
-                app.add_systems(Step, (verlet_kick, advance_time).chain().in_set(StepSet::Integrate));
+                app.add_systems(
+                    Step,
+                    (verlet_kick, advance_time)
+                        .chain()
+                        .in_set(StepSet::Integrate),
+                );
             }
         }
     }
@@ -79,11 +94,25 @@ impl Plugin for SpinPlugin {
         };
         match integrator {
             Integrator::Gfx => {
-                app.add_systems(Step, integrate_spin_gfx.before(advance_time).in_set(StepSet::Integrate));
+                app.add_systems(
+                    Step,
+                    integrate_spin_gfx
+                        .before(advance_time)
+                        .in_set(StepSet::Integrate),
+                );
             }
             Integrator::Verlet => {
-                app.add_systems(Step, verlet_spin_first.after(verlet_drift).in_set(StepSet::Drift));
-                app.add_systems(Step, verlet_spin_second.after(verlet_kick).before(advance_time).in_set(StepSet::Integrate));
+                app.add_systems(
+                    Step,
+                    verlet_spin_first.after(verlet_drift).in_set(StepSet::Drift),
+                );
+                app.add_systems(
+                    Step,
+                    verlet_spin_second
+                        .after(verlet_kick)
+                        .before(advance_time)
+                        .in_set(StepSet::Integrate),
+                );
             }
         }
     }
@@ -96,7 +125,12 @@ pub struct DomainPlugin;
 impl Plugin for DomainPlugin {
     fn build(&self, app: &mut App) {
         crate::register_plugin_name(app, "domain");
-        app.add_systems(Step, remove_escaped_particles.after(check_finite).in_set(StepSet::Checks));
+        app.add_systems(
+            Step,
+            remove_escaped_particles
+                .after(check_finite)
+                .in_set(StepSet::Checks),
+        );
     }
 }
 
@@ -110,7 +144,11 @@ pub struct LogPlugin {
 impl Plugin for LogPlugin {
     fn build(&self, app: &mut App) {
         crate::register_plugin_name(app, "log");
-        app.insert_resource(LogSeries { interval: self.interval, next: 0.0, rows: Vec::new() });
+        app.insert_resource(LogSeries {
+            interval: self.interval,
+            next: 0.0,
+            rows: Vec::new(),
+        });
         app.add_systems(Step, sample_log.in_set(StepSet::Statistics));
     }
 }

@@ -39,11 +39,15 @@ impl LoadedScenario {
 /// Reads, overrides and validates a scenario file.
 pub fn load(path: &Path, sets: &[String]) -> Result<LoadedScenario, ScenarioError> {
     let text = std::fs::read_to_string(path).map_err(|e| {
-        ScenarioError(format!("{}: cannot read the scenario file: {e} (check the path)", path.display()))
+        ScenarioError(format!(
+            "{}: cannot read the scenario file: {e} (check the path)",
+            path.display()
+        ))
     })?;
     let mut scenario = parse(&text, path)?;
     if !sets.is_empty() {
-        scenario = apply_overrides(&scenario, sets).map_err(|e| ScenarioError(format!("{}: {e}", path.display())))?;
+        scenario = apply_overrides(&scenario, sets)
+            .map_err(|e| ScenarioError(format!("{}: {e}", path.display())))?;
     }
     let problems = validate(&scenario);
     if !problems.is_empty() {
@@ -54,20 +58,25 @@ pub fn load(path: &Path, sets: &[String]) -> Result<LoadedScenario, ScenarioErro
             problems.join("\n  - ")
         )));
     }
-    Ok(LoadedScenario { scenario, path: path.to_path_buf() })
+    Ok(LoadedScenario {
+        scenario,
+        path: path.to_path_buf(),
+    })
 }
 
 /// Parses RON text; errors carry the file, line and column.
 pub fn parse(text: &str, path: &Path) -> Result<Scenario, ScenarioError> {
-    ron::Options::default().from_str::<Scenario>(text).map_err(|e| {
-        ScenarioError(format!(
-            "{}:{}:{}: {} (see scenarios/README.md for the schema)",
-            path.display(),
-            e.span.start.line,
-            e.span.start.col,
-            e.code
-        ))
-    })
+    ron::Options::default()
+        .from_str::<Scenario>(text)
+        .map_err(|e| {
+            ScenarioError(format!(
+                "{}:{}:{}: {} (see scenarios/README.md for the schema)",
+                path.display(),
+                e.span.start.line,
+                e.span.start.col,
+                e.code
+            ))
+        })
 }
 
 /// Every problem of a scenario, each as "field: problem (fix)".
@@ -86,13 +95,21 @@ pub fn validate(s: &Scenario) -> Vec<String> {
     for (i, p) in s.pairs.iter().enumerate() {
         for m in [&p.a, &p.b] {
             if !known(m) {
-                out.push(format!("pairs[{i}]: unknown material {m:?} (defined: {})", names()));
+                out.push(format!(
+                    "pairs[{i}]: unknown material {m:?} (defined: {})",
+                    names()
+                ));
             }
         }
     }
     for (i, w) in s.walls.iter().enumerate() {
         if !known(&w.material) {
-            out.push(format!("walls[{i}] ({}).material: unknown material {:?} (defined: {})", w.name, w.material, names()));
+            out.push(format!(
+                "walls[{i}] ({}).material: unknown material {:?} (defined: {})",
+                w.name,
+                w.material,
+                names()
+            ));
         }
         if let Some(p) = w.shape.problem() {
             out.push(format!("walls[{i}] ({}).shape: {p}", w.name));
@@ -102,21 +119,26 @@ pub fn validate(s: &Scenario) -> Vec<String> {
         out.push(format!("time.duration: {} must be ≥ 0 s", s.time.duration));
     }
     match s.time.dt {
-        DtSpec::Fixed(dt) if !(dt.is_finite() && dt > 0.0) => {
-            out.push(format!("time.dt: Fixed({dt}) must be > 0 s (e.g. Fixed(2e-6) or CollisionFraction(50))"))
-        }
-        DtSpec::CollisionFraction(k) if !(k.is_finite() && k >= 1.0) => {
-            out.push(format!("time.dt: CollisionFraction({k}) must be ≥ 1 (dt = t_col / k; 50 is a safe value)"))
-        }
+        DtSpec::Fixed(dt) if !(dt.is_finite() && dt > 0.0) => out.push(format!(
+            "time.dt: Fixed({dt}) must be > 0 s (e.g. Fixed(2e-6) or CollisionFraction(50))"
+        )),
+        DtSpec::CollisionFraction(k) if !(k.is_finite() && k >= 1.0) => out.push(format!(
+            "time.dt: CollisionFraction({k}) must be ≥ 1 (dt = t_col / k; 50 is a safe value)"
+        )),
         _ => {}
     }
     if !(s.neighbour.skin_over_rmin.is_finite() && s.neighbour.skin_over_rmin > 0.0) {
         out.push("neighbour.skin_over_rmin: must be > 0 (0.3 is a good default)".into());
     }
     if let powdersim_systems::neighbour::RebuildRule::Every(0) = s.neighbour.rebuild {
-        out.push("neighbour.rebuild: Every(0) is not allowed (use Every(50) or Displacement)".into());
+        out.push(
+            "neighbour.rebuild: Every(0) is not allowed (use Every(50) or Displacement)".into(),
+        );
     }
-    if !(s.domain.min.cmplt(s.domain.max).all() && s.domain.min.is_finite() && s.domain.max.is_finite()) {
+    if !(s.domain.min.cmplt(s.domain.max).all()
+        && s.domain.min.is_finite()
+        && s.domain.max.is_finite())
+    {
         out.push("domain: min must be below max in x, y and z".into());
     }
     if !(s.output.log_interval.is_finite() && s.output.log_interval >= 0.0) {
@@ -125,7 +147,11 @@ pub fn validate(s: &Scenario) -> Vec<String> {
     match &s.particles {
         ParticleSource::Fill(f) => {
             if !known(&f.material) {
-                out.push(format!("particles.Fill.material: unknown material {:?} (defined: {})", f.material, names()));
+                out.push(format!(
+                    "particles.Fill.material: unknown material {:?} (defined: {})",
+                    f.material,
+                    names()
+                ));
             }
             let (rmin, rmax) = (f.radius.min(), f.radius.max());
             if !(rmin.is_finite() && rmin > 0.0) || rmax < rmin {
@@ -143,13 +169,25 @@ pub fn validate(s: &Scenario) -> Vec<String> {
         ParticleSource::List(list) => {
             for (i, p) in list.iter().enumerate() {
                 if !known(&p.material) {
-                    out.push(format!("particles.List[{i}].material: unknown material {:?} (defined: {})", p.material, names()));
+                    out.push(format!(
+                        "particles.List[{i}].material: unknown material {:?} (defined: {})",
+                        p.material,
+                        names()
+                    ));
                 }
                 if !(p.radius.is_finite() && p.radius > 0.0) {
-                    out.push(format!("particles.List[{i}].radius: {} must be > 0 m", p.radius));
+                    out.push(format!(
+                        "particles.List[{i}].radius: {} must be > 0 m",
+                        p.radius
+                    ));
                 }
-                if !(p.position.is_finite() && p.velocity.is_finite() && p.angular_velocity.is_finite()) {
-                    out.push(format!("particles.List[{i}]: position, velocity and spin must be finite"));
+                if !(p.position.is_finite()
+                    && p.velocity.is_finite()
+                    && p.angular_velocity.is_finite())
+                {
+                    out.push(format!(
+                        "particles.List[{i}]: position, velocity and spin must be finite"
+                    ));
                 }
             }
         }
@@ -171,10 +209,14 @@ pub fn shortest_collision_time(s: &Scenario) -> Option<f64> {
 
 /// As [`shortest_collision_time`] for given (material, smallest radius) particle kinds.
 pub fn shortest_collision_time_for(s: &Scenario, sizes: &[(String, f64)]) -> Option<f64> {
-    let materials: Vec<(String, powdersim_systems::material::MaterialProps)> =
-        s.materials.iter().map(|(k, v)| (k.clone(), v.clone())).collect();
+    let materials: Vec<(String, powdersim_systems::material::MaterialProps)> = s
+        .materials
+        .iter()
+        .map(|(k, v)| (k.clone(), v.clone()))
+        .collect();
     let table = powdersim_systems::material::compile_pair_table(&materials, &[]);
-    let mass = |m: &str, r: f64| s.materials[m].density * 4.0 / 3.0 * std::f64::consts::PI * r.powi(3);
+    let mass =
+        |m: &str, r: f64| s.materials[m].density * 4.0 / 3.0 * std::f64::consts::PI * r.powi(3);
     let mut best: Option<f64> = None;
     let mut consider = |t: f64| best = Some(best.map_or(t, |b: f64| b.min(t)));
     for (ma, ra) in sizes {

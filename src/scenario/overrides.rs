@@ -10,16 +10,23 @@ use serde_json::Value;
 /// `particles.Fill.count`); a value is read as JSON (`0.05`, `true`, `[0,0,-9.81]`,
 /// `{"Fixed":1e-6}`), else taken as a string.
 pub fn apply_overrides(s: &Scenario, sets: &[String]) -> Result<Scenario, String> {
-    let mut tree = serde_json::to_value(s).map_err(|e| format!("internal error serialising the scenario: {e}"))?;
+    let mut tree = serde_json::to_value(s)
+        .map_err(|e| format!("internal error serialising the scenario: {e}"))?;
     for set in sets {
-        let (path, value) = set
-            .split_once('=')
-            .ok_or_else(|| format!("--set {set:?}: expected path=value, e.g. --set materials.powder.mu=0.05"))?;
-        let value: Value = serde_json::from_str(value).unwrap_or_else(|_| Value::String(value.to_string()));
+        let (path, value) = set.split_once('=').ok_or_else(|| {
+            format!("--set {set:?}: expected path=value, e.g. --set materials.powder.mu=0.05")
+        })?;
+        let value: Value =
+            serde_json::from_str(value).unwrap_or_else(|_| Value::String(value.to_string()));
         let slot = find(&mut tree, path).map_err(|e| format!("--set {set}: {e}"))?;
         *slot = value;
     }
-    serde_json::from_value(tree).map_err(|e| format!("--set {}: the result is not a valid scenario: {e}", sets.join(" --set ")))
+    serde_json::from_value(tree).map_err(|e| {
+        format!(
+            "--set {}: the result is not a valid scenario: {e}",
+            sets.join(" --set ")
+        )
+    })
 }
 
 fn find<'a>(tree: &'a mut Value, path: &str) -> Result<&'a mut Value, String> {
@@ -30,8 +37,15 @@ fn find<'a>(tree: &'a mut Value, path: &str) -> Result<&'a mut Value, String> {
         match step_ref(node, seg) {
             Some(next) => node = next,
             None => {
-                let here = if walked.is_empty() { "the top level".to_string() } else { format!("`{walked}`") };
-                return Err(format!("no field `{seg}` under {here} (it has: {})", keys(node)));
+                let here = if walked.is_empty() {
+                    "the top level".to_string()
+                } else {
+                    format!("`{walked}`")
+                };
+                return Err(format!(
+                    "no field `{seg}` under {here} (it has: {})",
+                    keys(node)
+                ));
             }
         }
         if !walked.is_empty() {

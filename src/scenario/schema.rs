@@ -75,7 +75,12 @@ pub struct PhysicsSpec {
 
 impl Default for PhysicsSpec {
     fn default() -> Self {
-        PhysicsSpec { gravity: Some(Vec3::new(0.0, 0.0, -9.81)), spin: true, integrator: Integrator::Gfx, clamp_normal_tension: false }
+        PhysicsSpec {
+            gravity: Some(Vec3::new(0.0, 0.0, -9.81)),
+            spin: true,
+            integrator: Integrator::Gfx,
+            clamp_normal_tension: false,
+        }
     }
 }
 
@@ -110,7 +115,10 @@ pub struct NeighbourSpec {
 
 impl Default for NeighbourSpec {
     fn default() -> Self {
-        NeighbourSpec { skin_over_rmin: 0.3, rebuild: RebuildRule::Displacement }
+        NeighbourSpec {
+            skin_over_rmin: 0.3,
+            rebuild: RebuildRule::Displacement,
+        }
     }
 }
 
@@ -207,7 +215,12 @@ pub struct SettleSpec {
 
 impl Default for SettleSpec {
     fn default() -> Self {
-        SettleSpec { mean_kinetic_energy: 1e-10, max_time: 1.0, min_time: 0.05, check_interval: 0.005 }
+        SettleSpec {
+            mean_kinetic_energy: 1e-10,
+            max_time: 1.0,
+            min_time: 0.05,
+            check_interval: 0.005,
+        }
     }
 }
 
@@ -244,6 +257,9 @@ pub struct OutputSpec {
 
 impl Default for OutputSpec {
     fn default() -> Self {
-        OutputSpec { log_interval: 0.01, restart_interval: None }
+        OutputSpec {
+            log_interval: 0.01,
+            restart_interval: None,
+        }
     }
 }

@@ -28,7 +28,11 @@ pub fn remove_escaped_particles(
 }
 
 /// Stops the run (with the particle id and step) when a position or velocity is not finite.
-pub fn check_finite(q: Query<(&Particle, &Position, &Velocity)>, time: Res<SimTime>, mut halt: ResMut<Halt>) {
+pub fn check_finite(
+    q: Query<(&Particle, &Position, &Velocity)>,
+    time: Res<SimTime>,
+    mut halt: ResMut<Halt>,
+) {
     if halt.0.is_some() {
         return;
     }

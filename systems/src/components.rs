@@ -29,7 +29,11 @@ impl Mass {
     /// Mass properties of a solid sphere of radius `r` and density `rho`.
     pub fn solid_sphere(r: f64, rho: f64) -> Self {
         let mass = rho * 4.0 / 3.0 * std::f64::consts::PI * r * r * r;
-        Mass { mass, inv_mass: 1.0 / mass, inv_inertia: 1.0 / (0.4 * mass * r * r) }
+        Mass {
+            mass,
+            inv_mass: 1.0 / mass,
+            inv_inertia: 1.0 / (0.4 * mass * r * r),
+        }
     }
 }
 
@@ -90,7 +94,19 @@ pub struct ParticleSpec {
 /// The component bundle of a particle built from its spec.
 pub fn particle_bundle(
     s: &ParticleSpec,
-) -> (Particle, Radius, Mass, Position, Velocity, AngularVelocity, Force, Torque, MaterialId, Group, Slot) {
+) -> (
+    Particle,
+    Radius,
+    Mass,
+    Position,
+    Velocity,
+    AngularVelocity,
+    Force,
+    Torque,
+    MaterialId,
+    Group,
+    Slot,
+) {
     (
         Particle { id: s.id },
         Radius(s.radius),

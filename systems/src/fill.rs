@@ -106,7 +106,12 @@ pub enum FillError {
 /// Places `count` non-overlapping spheres in `region`, lowest layers first, each
 /// jittered inside its own lattice cell (so no two overlap and none crosses the region
 /// boundary). Returns (centre, radius) pairs.
-pub fn place(region: &FillRegion, count: usize, dist: &RadiusDistribution, seed: u64) -> Result<Vec<(Vec3, f64)>, FillError> {
+pub fn place(
+    region: &FillRegion,
+    count: usize,
+    dist: &RadiusDistribution,
+    seed: u64,
+) -> Result<Vec<(Vec3, f64)>, FillError> {
     let (rmin, rmax) = (dist.min(), dist.max());
     if !(rmin.is_finite() && rmin > 0.0 && rmax >= rmin) {
         return Err(FillError::Invalid(format!(
@@ -116,13 +121,25 @@ pub fn place(region: &FillRegion, count: usize, dist: &RadiusDistribution, seed:
     let a = 2.0 * rmax * (1.0 + 1e-6);
     let (lo, hi) = match *region {
         FillRegion::Box { min, max } => (min, max),
-        FillRegion::Cylinder { base, radius, height } => {
-            (base - Vec3::new(radius, radius, 0.0), base + Vec3::new(radius, radius, height))
-        }
+        FillRegion::Cylinder {
+            base,
+            radius,
+            height,
+        } => (
+            base - Vec3::new(radius, radius, 0.0),
+            base + Vec3::new(radius, radius, height),
+        ),
     };
     let inside = |c: Vec3| match *region {
-        FillRegion::Box { min, max } => (c - min).cmpge(Vec3::splat(0.5 * a)).all() && (max - c).cmpge(Vec3::splat(0.5 * a)).all(),
-        FillRegion::Cylinder { base, radius, height } => {
+        FillRegion::Box { min, max } => {
+            (c - min).cmpge(Vec3::splat(0.5 * a)).all()
+                && (max - c).cmpge(Vec3::splat(0.5 * a)).all()
+        }
+        FillRegion::Cylinder {
+            base,
+            radius,
+            height,
+        } => {
             let d = c - base;
             Vec3::new(d.x, d.y, 0.0).length() + 0.5 * a * std::f64::consts::SQRT_2 <= radius
                 && d.z >= 0.5 * a
@@ -193,8 +210,15 @@ mod tests {
 
     #[test]
     fn placed_spheres_do_not_overlap_and_stay_inside() {
-        let region = FillRegion::Cylinder { base: Vec3::ZERO, radius: 0.0115, height: 0.05 };
-        let dist = RadiusDistribution::Uniform { min: 0.7e-3, max: 0.9e-3 };
+        let region = FillRegion::Cylinder {
+            base: Vec3::ZERO,
+            radius: 0.0115,
+            height: 0.05,
+        };
+        let dist = RadiusDistribution::Uniform {
+            min: 0.7e-3,
+            max: 0.9e-3,
+        };
         let p = place(&region, 1500, &dist, 7).unwrap();
         assert_eq!(p.len(), 1500);
         for (i, (a, ra)) in p.iter().enumerate() {
@@ -210,9 +234,15 @@ mod tests {
 
     #[test]
     fn too_many_particles_is_a_clear_error() {
-        let region = FillRegion::Box { min: Vec3::ZERO, max: Vec3::splat(0.01) };
+        let region = FillRegion::Box {
+            min: Vec3::ZERO,
+            max: Vec3::splat(0.01),
+        };
         let e = place(&region, 10_000, &RadiusDistribution::Constant(1e-3), 1).unwrap_err();
         let msg = e.to_string();
-        assert!(msg.contains("10000 were requested") && msg.contains("taller"), "{msg}");
+        assert!(
+            msg.contains("10000 were requested") && msg.contains("taller"),
+            "{msg}"
+        );
     }
 }

@@ -26,7 +26,10 @@ pub fn drift(x: &mut Vec3, v: Vec3, h: f64) {
 }
 
 /// GFX update of positions and velocities.
-pub fn integrate_gfx(time: Res<SimTime>, mut q: Query<(&Mass, &Force, &mut Position, &mut Velocity)>) {
+pub fn integrate_gfx(
+    time: Res<SimTime>,
+    mut q: Query<(&Mass, &Force, &mut Position, &mut Velocity)>,
+) {
     let h = time.dt;
     for (m, f, mut x, mut v) in &mut q {
         gfx_step(&mut x.0, &mut v.0, f.0 * m.inv_mass, h);
@@ -34,7 +37,10 @@ pub fn integrate_gfx(time: Res<SimTime>, mut q: Query<(&Mass, &Force, &mut Posit
 }
 
 /// GFX update of the spin, `ω += h T/I`.
-pub fn integrate_spin_gfx(time: Res<SimTime>, mut q: Query<(&Mass, &Torque, &mut AngularVelocity)>) {
+pub fn integrate_spin_gfx(
+    time: Res<SimTime>,
+    mut q: Query<(&Mass, &Torque, &mut AngularVelocity)>,
+) {
     let h = time.dt;
     for (m, t, mut w) in &mut q {
         w.0 += h * m.inv_inertia * t.0;
@@ -42,7 +48,10 @@ pub fn integrate_spin_gfx(time: Res<SimTime>, mut q: Query<(&Mass, &Torque, &mut
 }
 
 /// Verlet first half: `v += h/2 a(t)`, `x += h v` (uses the previous step's force).
-pub fn verlet_drift(time: Res<SimTime>, mut q: Query<(&Mass, &Force, &mut Position, &mut Velocity)>) {
+pub fn verlet_drift(
+    time: Res<SimTime>,
+    mut q: Query<(&Mass, &Force, &mut Position, &mut Velocity)>,
+) {
     let h = time.dt;
     for (m, f, mut x, mut v) in &mut q {
         half_kick(&mut v.0, f.0 * m.inv_mass, h);
@@ -67,7 +76,10 @@ pub fn verlet_spin_first(time: Res<SimTime>, mut q: Query<(&Mass, &Torque, &mut 
 }
 
 /// Verlet second half-kick of the spin.
-pub fn verlet_spin_second(time: Res<SimTime>, mut q: Query<(&Mass, &Torque, &mut AngularVelocity)>) {
+pub fn verlet_spin_second(
+    time: Res<SimTime>,
+    mut q: Query<(&Mass, &Torque, &mut AngularVelocity)>,
+) {
     let h = time.dt;
     for (m, t, mut w) in &mut q {
         half_kick(&mut w.0, t.0 * m.inv_inertia, h);

@@ -9,6 +9,7 @@ pub mod components;
 pub mod contact;
 pub mod fill;
 pub mod forces;
+pub mod ft4;
 pub mod geometry;
 pub mod integrate;
 pub mod material;

@@ -52,21 +52,57 @@ impl MaterialProps {
                 out.push((field, what.to_string()));
             }
         };
-        need(self.density.is_finite() && self.density > 0.0, "density", "must be > 0 kg/m³");
-        need(self.kn.is_finite() && self.kn > 0.0, "kn", "must be > 0 N/m");
-        need(self.kt_over_kn.is_finite() && self.kt_over_kn >= 0.0, "kt_over_kn", "must be ≥ 0");
-        need(self.ct_over_cn.is_finite() && self.ct_over_cn >= 0.0, "ct_over_cn", "must be ≥ 0");
+        need(
+            self.density.is_finite() && self.density > 0.0,
+            "density",
+            "must be > 0 kg/m³",
+        );
+        need(
+            self.kn.is_finite() && self.kn > 0.0,
+            "kn",
+            "must be > 0 N/m",
+        );
+        need(
+            self.kt_over_kn.is_finite() && self.kt_over_kn >= 0.0,
+            "kt_over_kn",
+            "must be ≥ 0",
+        );
+        need(
+            self.ct_over_cn.is_finite() && self.ct_over_cn >= 0.0,
+            "ct_over_cn",
+            "must be ≥ 0",
+        );
         need(self.mu.is_finite() && self.mu >= 0.0, "mu", "must be ≥ 0");
         need(
             self.restitution.is_finite() && self.restitution > 0.0 && self.restitution <= 1.0,
             "restitution",
             "must be in (0, 1]",
         );
-        need(self.mu_r.is_finite() && self.mu_r >= 0.0, "mu_r", "must be ≥ 0");
-        need(self.kc_n.is_finite() && self.kc_n <= 0.0, "kc_n", "must be ≤ 0 (attractive)");
-        need(self.sigma_c0.is_finite() && self.sigma_c0 >= 0.0, "sigma_c0", "must be ≥ 0 m");
-        need(self.sigma_c1.is_finite() && self.sigma_c1 >= 0.0, "sigma_c1", "must be ≥ 0");
-        need(self.muc_r.is_finite() && self.muc_r >= 0.0, "muc_r", "must be ≥ 0");
+        need(
+            self.mu_r.is_finite() && self.mu_r >= 0.0,
+            "mu_r",
+            "must be ≥ 0",
+        );
+        need(
+            self.kc_n.is_finite() && self.kc_n <= 0.0,
+            "kc_n",
+            "must be ≤ 0 (attractive)",
+        );
+        need(
+            self.sigma_c0.is_finite() && self.sigma_c0 >= 0.0,
+            "sigma_c0",
+            "must be ≥ 0 m",
+        );
+        need(
+            self.sigma_c1.is_finite() && self.sigma_c1 >= 0.0,
+            "sigma_c1",
+            "must be ≥ 0",
+        );
+        need(
+            self.muc_r.is_finite() && self.muc_r >= 0.0,
+            "muc_r",
+            "must be ≥ 0",
+        );
         out
     }
 
@@ -243,7 +279,10 @@ pub fn apply_override(mut p: PairParams, o: &PairOverride) -> PairParams {
 pub struct PairOverrides(pub Vec<(u16, u16, PairOverride)>);
 
 /// Builds the dense table from materials sorted by index plus explicit pair values.
-pub fn compile_pair_table(materials: &[(String, MaterialProps)], overrides: &[(u16, u16, PairOverride)]) -> PairTable {
+pub fn compile_pair_table(
+    materials: &[(String, MaterialProps)],
+    overrides: &[(u16, u16, PairOverride)],
+) -> PairTable {
     let n = materials.len();
     let mut entries = Vec::with_capacity(n * n);
     for (_, a) in materials {
@@ -278,7 +317,10 @@ pub fn compile_materials(
     }
     let mut list: Vec<&Material> = materials.iter().collect();
     list.sort_by_key(|m| m.index);
-    let mats: Vec<(String, MaterialProps)> = list.iter().map(|m| (m.name.clone(), m.props.clone())).collect();
+    let mats: Vec<(String, MaterialProps)> = list
+        .iter()
+        .map(|m| (m.name.clone(), m.props.clone()))
+        .collect();
     let empty = Vec::new();
     *table = compile_pair_table(&mats, overrides.as_ref().map(|o| &o.0).unwrap_or(&empty));
 }
@@ -320,7 +362,11 @@ mod tests {
     #[test]
     fn override_replaces_both_orders() {
         let a = thesis_particle();
-        let o = PairOverride { mu: Some(0.05), restitution: Some(0.9), ..Default::default() };
+        let o = PairOverride {
+            mu: Some(0.05),
+            restitution: Some(0.9),
+            ..Default::default()
+        };
         let t = compile_pair_table(&[("p".into(), a.clone()), ("w".into(), a)], &[(0, 1, o)]);
         assert_eq!(t.get(1, 0).mu, 0.05);
         assert_eq!(t.get(0, 1).restitution, 0.9);

@@ -59,7 +59,11 @@ pub struct PhysicsSettings {
 
 impl Default for PhysicsSettings {
     fn default() -> Self {
-        PhysicsSettings { integrator: Integrator::Gfx, spin: true, clamp_normal_tension: false }
+        PhysicsSettings {
+            integrator: Integrator::Gfx,
+            spin: true,
+            clamp_normal_tension: false,
+        }
     }
 }
 

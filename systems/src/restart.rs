@@ -2,9 +2,9 @@
 //! neighbour-list build state, counters), so that a restarted run continues bit for bit.
 
 use crate::components::*;
+use crate::material::PairTable;
 use crate::neighbour::system::{rebuild, ContactLists, ParticleStateQuery};
 use crate::neighbour::NeighbourSettings;
-use crate::material::PairTable;
 use crate::resources::{Counters, SimTime};
 use crate::store::ParticleStore;
 use crate::walls::WallStore;
@@ -95,18 +95,34 @@ impl RestartFile {
     /// Checks the file's contents; returns the first problem (with the particle id).
     pub fn problem(&self) -> Option<String> {
         if self.format != FORMAT {
-            return Some(format!("not a powdersim restart file (format tag {:?})", self.format));
+            return Some(format!(
+                "not a powdersim restart file (format tag {:?})",
+                self.format
+            ));
         }
         if self.version != VERSION {
-            return Some(format!("restart format version {} is not supported (this build reads {VERSION})", self.version));
+            return Some(format!(
+                "restart format version {} is not supported (this build reads {VERSION})",
+                self.version
+            ));
         }
         for p in &self.particles {
-            let finite = p.x.is_finite() && p.v.is_finite() && p.w.is_finite() && p.f.is_finite() && p.t.is_finite();
+            let finite = p.x.is_finite()
+                && p.v.is_finite()
+                && p.w.is_finite()
+                && p.f.is_finite()
+                && p.t.is_finite();
             if !finite || !p.x_build.is_finite() {
-                return Some(format!("particle {} has a non-finite position, velocity, spin or force", p.id));
+                return Some(format!(
+                    "particle {} has a non-finite position, velocity, spin or force",
+                    p.id
+                ));
             }
             if !(p.r > 0.0 && p.r.is_finite()) || !(p.m > 0.0 && p.m.is_finite()) {
-                return Some(format!("particle {} has radius {} and mass {}: both must be > 0", p.id, p.r, p.m));
+                return Some(format!(
+                    "particle {} has radius {} and mass {}: both must be > 0",
+                    p.id, p.r, p.m
+                ));
             }
         }
         None
@@ -118,7 +134,19 @@ pub fn capture(world: &mut World, scenario: &str) -> RestartFile {
     let table = world.resource::<PairTable>().clone();
     let store = world.resource::<ParticleStore>().clone();
     let lists = world.resource::<ContactLists>().clone();
-    let mut q = world.query::<(&Particle, &Slot, &Position, &Velocity, &AngularVelocity, &Force, &Torque, &Radius, &Mass, &MaterialId, &Group)>();
+    let mut q = world.query::<(
+        &Particle,
+        &Slot,
+        &Position,
+        &Velocity,
+        &AngularVelocity,
+        &Force,
+        &Torque,
+        &Radius,
+        &Mass,
+        &MaterialId,
+        &Group,
+    )>();
     let mut particles: Vec<(u32, ParticleRecord)> = q
         .iter(world)
         .map(|(p, s, x, v, w, f, t, r, m, mat, g)| {
@@ -147,7 +175,11 @@ pub fn capture(world: &mut World, scenario: &str) -> RestartFile {
         for k in lists.pairs.row(i) {
             if lists.pairs.touching[k] {
                 let j = lists.pairs.partner[k] as usize;
-                pairs.push(PairRecord { a: store.id[i], b: store.id[j], spring: lists.pairs.spring[k] });
+                pairs.push(PairRecord {
+                    a: store.id[i],
+                    b: store.id[j],
+                    spring: lists.pairs.spring[k],
+                });
             }
         }
     }
@@ -183,9 +215,16 @@ pub fn restore(world: &mut World, file: &RestartFile, keep_dt: Option<f64>) -> R
     let table = world.resource::<PairTable>().clone();
     for p in &file.particles {
         let mat = table.index_of(&p.material).ok_or_else(|| {
-            format!("particle {} uses material {:?}, which the scenario does not define (it has {:?})", p.id, p.material, table.names)
+            format!(
+                "particle {} uses material {:?}, which the scenario does not define (it has {:?})",
+                p.id, p.material, table.names
+            )
         })?;
-        let mass = Mass { mass: p.m, inv_mass: 1.0 / p.m, inv_inertia: 1.0 / (0.4 * p.m * p.r * p.r) };
+        let mass = Mass {
+            mass: p.m,
+            inv_mass: 1.0 / p.m,
+            inv_inertia: 1.0 / (0.4 * p.m * p.r * p.r),
+        };
         // Positions at the last build first, so the rebuild below reproduces that list.
         world.spawn((
             Particle { id: p.id },
@@ -219,20 +258,31 @@ pub fn restore(world: &mut World, file: &RestartFile, keep_dt: Option<f64>) -> R
         rebuild(&mut q, &settings, &table, &walls, &mut store, &mut lists);
     }
     // history
-    let pair_map: HashMap<(u64, u64), Vec3> = file.pairs.iter().map(|r| ((r.a, r.b), r.spring)).collect();
+    let pair_map: HashMap<(u64, u64), Vec3> =
+        file.pairs.iter().map(|r| ((r.a, r.b), r.spring)).collect();
     for i in 0..lists.pairs.rows() {
         for k in lists.pairs.row(i) {
             let (a, b) = (store.id[i], store.id[lists.pairs.partner[k] as usize]);
-            let s = pair_map.get(&(a, b)).copied().or_else(|| pair_map.get(&(b, a)).map(|s| -*s));
+            let s = pair_map
+                .get(&(a, b))
+                .copied()
+                .or_else(|| pair_map.get(&(b, a)).map(|s| -*s));
             if let Some(s) = s {
                 lists.pairs.spring[k] = s;
                 lists.pairs.touching[k] = true;
             }
         }
     }
-    let wall_map: HashMap<(u64, u16), Vec3> = file.wall_contacts.iter().map(|r| ((r.particle, r.wall), r.spring)).collect();
+    let wall_map: HashMap<(u64, u16), Vec3> = file
+        .wall_contacts
+        .iter()
+        .map(|r| ((r.particle, r.wall), r.spring))
+        .collect();
     for k in 0..lists.walls.len() {
-        if let Some(s) = wall_map.get(&(store.id[lists.walls.particle[k] as usize], lists.walls.wall[k])) {
+        if let Some(s) = wall_map.get(&(
+            store.id[lists.walls.particle[k] as usize],
+            lists.walls.wall[k],
+        )) {
             lists.walls.spring[k] = *s;
             lists.walls.touching[k] = true;
         }

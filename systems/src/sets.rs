@@ -1,7 +1,7 @@
 //! The `Step` schedule and the order of its system sets — one step, readable in one place.
 
-use bevy_ecs::prelude::*;
 use crate::resources::Priming;
+use bevy_ecs::prelude::*;
 use bevy_ecs::schedule::{LogLevel, ScheduleBuildSettings, ScheduleLabel, SingleThreadedExecutor};
 
 /// The schedule that advances the simulation by one time step.
@@ -45,7 +45,10 @@ pub enum ContactStage {
 pub fn step_schedule() -> Schedule {
     let mut s = Schedule::new(Step);
     s.set_executor(SingleThreadedExecutor::new());
-    s.set_build_settings(ScheduleBuildSettings { ambiguity_detection: LogLevel::Error, ..Default::default() });
+    s.set_build_settings(ScheduleBuildSettings {
+        ambiguity_detection: LogLevel::Error,
+        ..Default::default()
+    });
     use crate::timing::{mark, mark_start, TimingMark as M};
     s.configure_sets(
         (
@@ -70,7 +73,13 @@ pub fn step_schedule() -> Schedule {
             .chain(),
     );
     let advancing = |p: Res<Priming>| !p.0;
-    for set in [StepSet::Kinematics, StepSet::Drift, StepSet::Integrate, StepSet::Checks, StepSet::Statistics] {
+    for set in [
+        StepSet::Kinematics,
+        StepSet::Drift,
+        StepSet::Integrate,
+        StepSet::Checks,
+        StepSet::Statistics,
+    ] {
         s.configure_sets(set.run_if(advancing));
     }
     s.add_systems((
@@ -84,6 +93,10 @@ pub fn step_schedule() -> Schedule {
         mark::<7>.in_set(M(7)),
         mark::<8>.in_set(M(8)),
     ));
-    s.configure_sets((ContactStage::Lsd, ContactStage::Extra, ContactStage::Gather).chain().in_set(StepSet::Contacts));
+    s.configure_sets(
+        (ContactStage::Lsd, ContactStage::Extra, ContactStage::Gather)
+            .chain()
+            .in_set(StepSet::Contacts),
+    );
     s
 }

@@ -62,7 +62,11 @@ pub fn overlap_stats(store: &ParticleStore, lists: &ContactLists) -> (usize, f64
         }
     }
     let wall_contacts = lists.walls.touching.iter().filter(|t| **t).count();
-    (n + wall_contacts, if n > 0 { sum / n as f64 } else { 0.0 }, max)
+    (
+        n + wall_contacts,
+        if n > 0 { sum / n as f64 } else { 0.0 },
+        max,
+    )
 }
 
 /// Computes one log row from the current state.

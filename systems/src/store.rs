@@ -80,7 +80,11 @@ unsafe impl<T: Send> Sync for DisjointSlice<'_, T> {}
 impl<'a, T> DisjointSlice<'a, T> {
     /// Wraps a mutable slice.
     pub fn new(s: &'a mut [T]) -> Self {
-        DisjointSlice { ptr: s.as_mut_ptr(), len: s.len(), _life: std::marker::PhantomData }
+        DisjointSlice {
+            ptr: s.as_mut_ptr(),
+            len: s.len(),
+            _life: std::marker::PhantomData,
+        }
     }
 
     /// Writes `v` at `i`.

@@ -4,8 +4,16 @@ use bevy_ecs::prelude::*;
 use std::time::{Duration, Instant};
 
 /// Names of the timed stages, in schedule order (the time between mark k and k+1).
-pub const STAGE_NAMES: [&str; 8] =
-    ["kinematics", "drift", "neighbours", "external_forces", "contacts", "integrate", "checks", "statistics"];
+pub const STAGE_NAMES: [&str; 8] = [
+    "kinematics",
+    "drift",
+    "neighbours",
+    "external_forces",
+    "contacts",
+    "integrate",
+    "checks",
+    "statistics",
+];
 
 /// Accumulated wall time per stage.
 #[derive(Resource, Clone, Debug)]
@@ -18,7 +26,10 @@ pub struct StageTimings {
 
 impl Default for StageTimings {
     fn default() -> Self {
-        StageTimings { total: [Duration::ZERO; 8], last: Instant::now() }
+        StageTimings {
+            total: [Duration::ZERO; 8],
+            last: Instant::now(),
+        }
     }
 }
 

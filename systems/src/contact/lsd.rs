@@ -62,12 +62,17 @@ pub struct TangentialLaw {
 }
 
 /// Rotates the stored tangential spring into the plane normal to `n`, keeping its length.
+#[inline]
 pub fn rotate_spring_into_plane(spring: Vec3, n: Vec3) -> Vec3 {
     let len2 = spring.length_squared();
     if len2 == 0.0 {
         return spring;
     }
-    let projected = spring - spring.dot(n) * n;
+    let sn = spring.dot(n);
+    if sn == 0.0 {
+        return spring;
+    }
+    let projected = spring - sn * n;
     let plen2 = projected.length_squared();
     if plen2 == 0.0 {
         return Vec3::ZERO;
@@ -83,6 +88,7 @@ pub fn rotate_spring_into_plane(spring: Vec3, n: Vec3) -> Vec3 {
 /// trial force exceeds μ|Fn| the contact slides: the force is capped to μ|Fn| along
 /// the trial direction and the spring is reset so that `−kt δt − Ct vt` equals the
 /// capped force.
+#[inline]
 pub fn tangential_force(
     spring: &mut Vec3,
     n: Vec3,
@@ -110,15 +116,8 @@ pub fn tangential_force(
 }
 
 /// Relative velocity of i's surface with respect to j's at the contact point.
-pub fn contact_velocity(
-    vi: Vec3,
-    vj: Vec3,
-    wi: Vec3,
-    wj: Vec3,
-    ri: f64,
-    rj: f64,
-    n: Vec3,
-) -> Vec3 {
+#[inline]
+pub fn contact_velocity(vi: Vec3, vj: Vec3, wi: Vec3, wj: Vec3, ri: f64, rj: f64, n: Vec3) -> Vec3 {
     (vi - vj) + (ri * wi + rj * wj).cross(n)
 }
 
@@ -176,7 +175,11 @@ mod tests {
 
     #[test]
     fn sliding_caps_force_and_resets_spring() {
-        let law = TangentialLaw { kt: 1e5, ct: 0.01, mu: 0.5 };
+        let law = TangentialLaw {
+            kt: 1e5,
+            ct: 0.01,
+            mu: 0.5,
+        };
         let n = Vec3::Z;
         let mut s = Vec3::ZERO;
         let vt = Vec3::new(1.0, 0.0, 0.0);
@@ -190,7 +193,11 @@ mod tests {
 
     #[test]
     fn sticking_force_is_spring_plus_dashpot() {
-        let law = TangentialLaw { kt: 100.0, ct: 0.5, mu: 10.0 };
+        let law = TangentialLaw {
+            kt: 100.0,
+            ct: 0.5,
+            mu: 10.0,
+        };
         let mut s = Vec3::new(1e-4, 0.0, 0.0);
         let vt = Vec3::new(0.0, 0.01, 0.0);
         let f = tangential_force(&mut s, Vec3::Z, vt, 1e-3, &law, 1.0);

@@ -2,7 +2,9 @@
 //! particle–wall entries, in parallel, writing per-contact results; then the
 //! deterministic gather of those results into per-particle forces and body loads.
 
-use super::lsd::{contact_torque, contact_velocity, normal_force_magnitude, tangential_force, TangentialLaw};
+use super::lsd::{
+    contact_torque, contact_velocity, normal_force_magnitude, tangential_force, TangentialLaw,
+};
 use crate::material::PairTable;
 use crate::neighbour::list::PairList;
 use crate::neighbour::walls::WallList;
@@ -24,7 +26,12 @@ pub struct LsdOptions {
 const ROWS_PER_TASK: usize = 128;
 
 /// The LSD pass over all candidate pairs. Returns the largest overlap / (Ri + Rj).
-pub fn pair_pass(store: &ParticleStore, list: &mut PairList, table: &PairTable, opt: LsdOptions) -> f64 {
+pub fn pair_pass(
+    store: &ParticleStore,
+    list: &mut PairList,
+    table: &PairTable,
+    opt: LsdOptions,
+) -> f64 {
     let rows = list.rows();
     if rows == 0 {
         return 0.0;
@@ -33,6 +40,7 @@ pub fn pair_pass(store: &ParticleStore, list: &mut PairList, table: &PairTable, 
     let partner = &list.partner;
     let spring = DisjointSlice::new(&mut list.spring);
     let touching = DisjointSlice::new(&mut list.touching);
+    let damping = &list.damping;
     let force = DisjointSlice::new(&mut list.force);
     let torque_i = DisjointSlice::new(&mut list.torque_i);
     let torque_j = DisjointSlice::new(&mut list.torque_j);
@@ -45,8 +53,9 @@ pub fn pair_pass(store: &ParticleStore, list: &mut PairList, table: &PairTable, 
             let r0 = t * ROWS_PER_TASK;
             let r1 = (r0 + ROWS_PER_TASK).min(rows);
             for i in r0..r1 {
-                let (xi, vi, wi, ri) = (store.pos[i], store.vel[i], store.omega[i], store.radius[i]);
-                let (mi_inv, mat_i) = (store.inv_mass[i], store.material[i]);
+                let (xi, vi, wi, ri) =
+                    (store.pos[i], store.vel[i], store.omega[i], store.radius[i]);
+                let mat_i = store.material[i];
                 for k in row_start[i] as usize..row_start[i + 1] as usize {
                     let j = partner[k] as usize;
                     let rj = store.radius[j];
@@ -67,17 +76,25 @@ pub fn pair_pass(store: &ParticleStore, list: &mut PairList, table: &PairTable, 
                             continue;
                         }
                         let dist = dist2.sqrt();
-                        let n = if dist > 1e-12 * rsum { d / dist } else { Vec3::Z };
+                        let n = if dist > 1e-12 * rsum {
+                            d * (1.0 / dist)
+                        } else {
+                            Vec3::Z
+                        };
                         let overlap = rsum - dist;
                         max_ratio = max_ratio.max(overlap / rsum);
                         let p = table.get(mat_i, store.material[j]);
-                        let m_red = 1.0 / (mi_inv + store.inv_mass[j]);
-                        let cn = 2.0 * p.gamma * (m_red * p.kn).sqrt();
+                        let cn = damping[k];
                         let v = contact_velocity(vi, store.vel[j], wi, store.omega[j], ri, rj, n);
                         let vn = v.dot(n);
                         let vt = v - vn * n;
-                        let fn_mag = normal_force_magnitude(p.kn, cn, overlap, vn, opt.clamp_tension);
-                        let law = TangentialLaw { kt: p.kt, ct: p.ct_over_cn * cn, mu: p.mu };
+                        let fn_mag =
+                            normal_force_magnitude(p.kn, cn, overlap, vn, opt.clamp_tension);
+                        let law = TangentialLaw {
+                            kt: p.kt,
+                            ct: p.ct_over_cn * cn,
+                            mu: p.mu,
+                        };
                         let s = spring.get_mut(k);
                         let ft = tangential_force(s, n, vt, opt.spring_dt, &law, fn_mag);
                         touching.write(k, true);
@@ -102,7 +119,18 @@ pub fn wall_pass(
     table: &PairTable,
     opt: LsdOptions,
 ) -> f64 {
-    let WallList { particle, wall, spring, touching, force, torque, couple, point, normal_force, .. } = list;
+    let WallList {
+        particle,
+        wall,
+        spring,
+        touching,
+        force,
+        torque,
+        couple,
+        point,
+        normal_force,
+        ..
+    } = list;
     (&*particle, &*wall, spring, touching)
         .into_par_iter()
         .zip((force, torque, couple, point, normal_force).into_par_iter())
@@ -112,7 +140,9 @@ pub fn wall_pass(
             let w = w as usize;
             let (xi, ri) = (store.pos[i], store.radius[i]);
             *cp = Vec3::ZERO;
-            let hit = walls.shapes[w].nearest(xi, 2.0 * ri).filter(|sp| sp.distance < ri);
+            let hit = walls.shapes[w]
+                .nearest(xi, 2.0 * ri)
+                .filter(|sp| sp.distance < ri);
             let Some(sp) = hit else {
                 *t = false;
                 *s = Vec3::ZERO;
@@ -131,7 +161,11 @@ pub fn wall_pass(
             let vn = v.dot(n);
             let vt = v - vn * n;
             let fn_mag = normal_force_magnitude(p.kn, cn, overlap, vn, opt.clamp_tension);
-            let law = TangentialLaw { kt: p.kt, ct: p.ct_over_cn * cn, mu: p.mu };
+            let law = TangentialLaw {
+                kt: p.kt,
+                ct: p.ct_over_cn * cn,
+                mu: p.mu,
+            };
             let ft = tangential_force(s, n, vt, opt.spring_dt, &law, fn_mag);
             *t = true;
             *f = ft - fn_mag * n;
@@ -147,35 +181,44 @@ pub fn wall_pass(
 /// `store.normal_force` in a fixed order (row pairs, then column pairs, then walls), so
 /// the result is the same for any number of threads.
 pub fn gather(store: &mut ParticleStore, pairs: &PairList, walls: &WallList) {
-    let ParticleStore { force, torque, normal_force, .. } = store;
+    let ParticleStore {
+        force,
+        torque,
+        normal_force,
+        ..
+    } = store;
     let has_pairs = pairs.rows() == force.len();
     let has_walls = walls.row_start.len() == force.len() + 1;
-    (force, torque, normal_force).into_par_iter().enumerate().with_min_len(512).for_each(|(i, (f, t, nf))| {
-        let (mut fs, mut ts, mut ns) = (Vec3::ZERO, Vec3::ZERO, 0.0);
-        if has_pairs {
-            for k in pairs.row(i) {
-                fs += pairs.force[k];
-                ts += pairs.torque_i[k];
-                ns += pairs.normal_force[k];
+    (force, torque, normal_force)
+        .into_par_iter()
+        .enumerate()
+        .with_min_len(512)
+        .for_each(|(i, (f, t, nf))| {
+            let (mut fs, mut ts, mut ns) = (Vec3::ZERO, Vec3::ZERO, 0.0);
+            if has_pairs {
+                for k in pairs.row(i) {
+                    fs += pairs.force[k];
+                    ts += pairs.torque_i[k];
+                    ns += pairs.normal_force[k];
+                }
+                for q in pairs.col_start[i] as usize..pairs.col_start[i + 1] as usize {
+                    let k = pairs.col_pair[q] as usize;
+                    fs -= pairs.force[k];
+                    ts += pairs.torque_j[k];
+                    ns += pairs.normal_force[k];
+                }
             }
-            for q in pairs.col_start[i] as usize..pairs.col_start[i + 1] as usize {
-                let k = pairs.col_pair[q] as usize;
-                fs -= pairs.force[k];
-                ts += pairs.torque_j[k];
-                ns += pairs.normal_force[k];
+            if has_walls {
+                for k in walls.row(i) {
+                    fs += walls.force[k];
+                    ts += walls.torque[k] + walls.couple[k];
+                    ns += walls.normal_force[k];
+                }
             }
-        }
-        if has_walls {
-            for k in walls.row(i) {
-                fs += walls.force[k];
-                ts += walls.torque[k] + walls.couple[k];
-                ns += walls.normal_force[k];
-            }
-        }
-        *f = fs;
-        *t = ts;
-        *nf = ns;
-    });
+            *f = fs;
+            *t = ts;
+            *nf = ns;
+        });
 }
 
 /// Sums the reactions of every wall entry into each body's load (sequential, fixed order).

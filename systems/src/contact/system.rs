@@ -21,22 +21,34 @@ pub fn lsd_contacts(
     priming: Res<Priming>,
     mut counters: ResMut<Counters>,
 ) {
-    let opt = LsdOptions { spring_dt: if priming.0 { 0.0 } else { time.dt }, clamp_tension: physics.clamp_normal_tension };
+    let opt = LsdOptions {
+        spring_dt: if priming.0 { 0.0 } else { time.dt },
+        clamp_tension: physics.clamp_normal_tension,
+    };
     let lists = &mut *lists;
     let a = pair_pass(&store, &mut lists.pairs, &table, opt);
     let b = wall_pass(&store, &mut lists.walls, &walls, &table, opt);
     counters.step_max_overlap_ratio = a.max(0.5 * b);
-    counters.max_overlap_ratio = counters.max_overlap_ratio.max(counters.step_max_overlap_ratio);
+    counters.max_overlap_ratio = counters
+        .max_overlap_ratio
+        .max(counters.step_max_overlap_ratio);
 }
 
 /// Sums per-contact results into the store's per-particle forces and the body loads.
-pub fn gather_contact_forces(mut store: ResMut<ParticleStore>, lists: Res<ContactLists>, mut walls: ResMut<WallStore>) {
+pub fn gather_contact_forces(
+    mut store: ResMut<ParticleStore>,
+    lists: Res<ContactLists>,
+    mut walls: ResMut<WallStore>,
+) {
     gather(&mut store, &lists.pairs, &lists.walls);
     body_loads(&mut walls, &lists.walls);
 }
 
 /// Adds the gathered contact forces to the ECS components.
-pub fn write_back_forces(store: Res<ParticleStore>, mut q: Query<(&Slot, &mut Force, &mut Torque)>) {
+pub fn write_back_forces(
+    store: Res<ParticleStore>,
+    mut q: Query<(&Slot, &mut Force, &mut Torque)>,
+) {
     for (slot, mut f, mut t) in &mut q {
         let s = slot.0 as usize;
         f.0 += store.force[s];

@@ -38,7 +38,12 @@ impl CellGrid {
             let d = (extent / cell).floor() + Vec3::ONE;
             if d.x * d.y * d.z <= max_cells as f64 {
                 let dims = [d.x as usize, d.y as usize, d.z as usize];
-                return CellGrid { origin: lo, cell, dims, cell_start: Vec::new() };
+                return CellGrid {
+                    origin: lo,
+                    cell,
+                    dims,
+                    cell_start: Vec::new(),
+                };
             }
             cell *= 1.26;
         }
@@ -49,7 +54,11 @@ impl CellGrid {
     pub fn coords(&self, p: Vec3) -> [usize; 3] {
         let q = (p - self.origin) / self.cell;
         let c = |v: f64, n: usize| (v.max(0.0) as usize).min(n - 1);
-        [c(q.x, self.dims[0]), c(q.y, self.dims[1]), c(q.z, self.dims[2])]
+        [
+            c(q.x, self.dims[0]),
+            c(q.y, self.dims[1]),
+            c(q.z, self.dims[2]),
+        ]
     }
 
     /// Linear cell index of integer coordinates.
@@ -126,7 +135,12 @@ pub fn neighbours_of(
 }
 
 /// Brute-force reference of [`neighbours_of`] over all pairs (tests and checks).
-pub fn brute_force_pairs(pos: &[Vec3], radius: &[f64], reach: &[f64], skin: f64) -> Vec<(u32, u32)> {
+pub fn brute_force_pairs(
+    pos: &[Vec3],
+    radius: &[f64],
+    reach: &[f64],
+    skin: f64,
+) -> Vec<(u32, u32)> {
     let mut out = Vec::new();
     for i in 0..pos.len() {
         for j in i + 1..pos.len() {

@@ -20,6 +20,8 @@ pub struct PairList {
     pub spring: Vec<Vec3>,
     /// Whether the pair was in contact at the last step (history is kept only then).
     pub touching: Vec<bool>,
+    /// Normal damping Cn = 2γ sqrt(m_red kn) of each pair, N·s/m (computed at build).
+    pub damping: Vec<f64>,
     /// Force on i of the step, N (j gets −force).
     pub force: Vec<Vec3>,
     /// Torque on i of the step, N·m.
@@ -59,12 +61,21 @@ impl PairList {
     /// Index of pair (i, j) with i < j, if present.
     pub fn find(&self, i: usize, j: u32) -> Option<usize> {
         let r = self.row(i);
-        self.partner[r.clone()].binary_search(&j).ok().map(|k| r.start + k)
+        self.partner[r.clone()]
+            .binary_search(&j)
+            .ok()
+            .map(|k| r.start + k)
     }
 
     /// Builds the list for sorted particles on `grid` (already sorted with
     /// [`super::grid::sort_by_cell`]).
-    pub fn build(grid: &CellGrid, pos: &[Vec3], radius: &[f64], reach: &[f64], skin: f64) -> PairList {
+    pub fn build(
+        grid: &CellGrid,
+        pos: &[Vec3],
+        radius: &[f64],
+        reach: &[f64],
+        skin: f64,
+    ) -> PairList {
         let n = pos.len();
         let rows: Vec<Vec<u32>> = (0..n)
             .into_par_iter()
@@ -87,6 +98,7 @@ impl PairList {
             partner,
             spring: vec![Vec3::ZERO; m],
             touching: vec![false; m],
+            damping: vec![0.0; m],
             force: vec![Vec3::ZERO; m],
             torque_i: vec![Vec3::ZERO; m],
             torque_j: vec![Vec3::ZERO; m],
@@ -96,6 +108,24 @@ impl PairList {
         };
         list.build_transpose(n);
         list
+    }
+
+    /// Fills [`PairList::damping`] from the pair table and the particles' masses.
+    pub fn compute_damping(
+        &mut self,
+        inv_mass: &[f64],
+        material: &[u16],
+        table: &crate::material::PairTable,
+    ) {
+        let rows = self.rows();
+        for i in 0..rows {
+            for k in self.row(i) {
+                let j = self.partner[k] as usize;
+                let p = table.get(material[i], material[j]);
+                let m_red = 1.0 / (inv_mass[i] + inv_mass[j]);
+                self.damping[k] = 2.0 * p.gamma * (m_red * p.kn).sqrt();
+            }
+        }
     }
 
     fn build_transpose(&mut self, n: usize) {
@@ -204,7 +234,9 @@ mod tests {
 
     #[test]
     fn transpose_lists_every_pair_once() {
-        let pos: Vec<Vec3> = (0..200).map(|i| Vec3::new((i % 7) as f64, (i / 7 % 5) as f64, (i / 35) as f64) * 1e-3).collect();
+        let pos: Vec<Vec3> = (0..200)
+            .map(|i| Vec3::new((i % 7) as f64, (i / 7 % 5) as f64, (i / 35) as f64) * 1e-3)
+            .collect();
         let radius = vec![0.55e-3; pos.len()];
         let (_, list) = build_sorted(&pos, &radius, 1e-4);
         assert!(!list.is_empty());
@@ -221,7 +253,11 @@ mod tests {
 
     #[test]
     fn history_survives_reordering_with_sign() {
-        let pos = vec![Vec3::ZERO, Vec3::new(1e-3, 0.0, 0.0), Vec3::new(5e-3, 0.0, 0.0)];
+        let pos = vec![
+            Vec3::ZERO,
+            Vec3::new(1e-3, 0.0, 0.0),
+            Vec3::new(5e-3, 0.0, 0.0),
+        ];
         let radius = vec![0.6e-3; 3];
         let (_, mut old) = build_sorted(&pos, &radius, 0.0);
         let k = old.find(0, 1).unwrap();

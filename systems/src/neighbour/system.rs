@@ -35,12 +35,23 @@ pub fn search_reach(table: &PairTable, material: &[u16], radius: &[f64]) -> Vec<
     if !table.any_cohesion() {
         return vec![0.0; radius.len()];
     }
-    material.iter().zip(radius).map(|(&m, &r)| table.cohesive_zone(m, r)).collect()
+    material
+        .iter()
+        .zip(radius)
+        .map(|(&m, &r)| table.cohesive_zone(m, r))
+        .collect()
 }
 
 /// Copies wall geometry and velocities into the [`WallStore`].
-pub fn refresh_wall_store(walls: Query<(&WallBody, &BodyVelocity, &MaterialId)>, mut store: ResMut<WallStore>) {
-    let n = walls.iter().map(|(w, _, _)| w.index as usize + 1).max().unwrap_or(0);
+pub fn refresh_wall_store(
+    walls: Query<(&WallBody, &BodyVelocity, &MaterialId)>,
+    mut store: ResMut<WallStore>,
+) {
+    let n = walls
+        .iter()
+        .map(|(w, _, _)| w.index as usize + 1)
+        .max()
+        .unwrap_or(0);
     if store.len() != n {
         *store = WallStore {
             shapes: Vec::with_capacity(n),
@@ -63,7 +74,17 @@ pub fn refresh_wall_store(walls: Query<(&WallBody, &BodyVelocity, &MaterialId)>,
 pub type ParticleStateQuery<'w, 's> = Query<
     'w,
     's,
-    (Entity, &'static Particle, &'static mut Slot, &'static Position, &'static Velocity, &'static AngularVelocity, &'static Radius, &'static Mass, &'static MaterialId),
+    (
+        Entity,
+        &'static Particle,
+        &'static mut Slot,
+        &'static Position,
+        &'static Velocity,
+        &'static AngularVelocity,
+        &'static Radius,
+        &'static Mass,
+        &'static MaterialId,
+    ),
 >;
 
 /// Refreshes the store from the ECS and rebuilds the lists when the rule asks for it.
@@ -79,6 +100,7 @@ pub fn refresh_store_and_lists(
 ) {
     // The store is reused only if it still describes exactly the ECS particles.
     let mut consistent = !lists.dirty && particles.iter().len() == store.len();
+    let mut max_disp2 = 0.0f64;
     if consistent {
         for (e, _, slot, x, v, w, ..) in &particles {
             let s = slot.0 as usize;
@@ -89,17 +111,19 @@ pub fn refresh_store_and_lists(
             store.pos[s] = x.0;
             store.vel[s] = v.0;
             store.omega[s] = w.0;
+            max_disp2 = max_disp2.max((x.0 - store.pos_at_build[s]).length_squared());
         }
     }
+    let max_disp = max_disp2.sqrt();
     if consistent {
         lists.steps_since_build += 1;
         let due = match settings.rule {
             RebuildRule::Displacement => {
                 let wall_move = walls.moved_since_build.iter().copied().fold(0.0, f64::max);
-                store.max_displacement_since_build() + wall_move > 0.5 * settings.skin
+                max_disp + wall_move > 0.5 * settings.skin
             }
             RebuildRule::Every(n) => {
-                if !lists.warned_skin && store.max_displacement_since_build() > 0.5 * settings.skin {
+                if !lists.warned_skin && max_disp > 0.5 * settings.skin {
                     lists.warned_skin = true;
                     tracing::warn!(
                         "a particle moved more than half the skin ({:.3e} m) before the fixed-interval rebuild \
@@ -114,7 +138,14 @@ pub fn refresh_store_and_lists(
             return;
         }
     }
-    rebuild(&mut particles, &settings, &table, &walls, &mut store, &mut lists);
+    rebuild(
+        &mut particles,
+        &settings,
+        &table,
+        &walls,
+        &mut store,
+        &mut lists,
+    );
     counters.neighbour_builds += 1;
 }
 
@@ -141,7 +172,17 @@ pub fn rebuild(
     }
     let rows: Vec<Row> = particles
         .iter()
-        .map(|(e, p, s, x, v, w, r, m, mat)| Row { entity: e, id: p.id, old: s.0, x: x.0, v: v.0, w: w.0, r: r.0, m: *m, mat: mat.0 })
+        .map(|(e, p, s, x, v, w, r, m, mat)| Row {
+            entity: e,
+            id: p.id,
+            old: s.0,
+            x: x.0,
+            v: v.0,
+            w: w.0,
+            r: r.0,
+            m: *m,
+            mat: mat.0,
+        })
         .collect();
     let old_len = store.len() as u32;
     let pos: Vec<Vec3> = rows.iter().map(|r| r.x).collect();
@@ -194,7 +235,14 @@ pub fn rebuild(
     }
     let mut pairs = PairList::build(&grid, &store.pos, &store.radius, &reach, settings.skin);
     pairs.carry_history_from(&lists.pairs, &old_slot);
-    let mut wall_list = WallList::build(&store.pos, &store.radius, &reach, settings.skin, &walls.shapes);
+    pairs.compute_damping(&store.inv_mass, &store.material, table);
+    let mut wall_list = WallList::build(
+        &store.pos,
+        &store.radius,
+        &reach,
+        settings.skin,
+        &walls.shapes,
+    );
     wall_list.carry_history_from(&lists.walls, &old_slot);
     lists.pairs = pairs;
     lists.walls = wall_list;

@@ -50,7 +50,13 @@ impl WallList {
 
     /// Lists, for every particle, the walls whose surface is within
     /// `radius + reach + skin` of its centre.
-    pub fn build(pos: &[Vec3], radius: &[f64], reach: &[f64], skin: f64, shapes: &[AnalyticShape]) -> WallList {
+    pub fn build(
+        pos: &[Vec3],
+        radius: &[f64],
+        reach: &[f64],
+        skin: f64,
+        shapes: &[AnalyticShape],
+    ) -> WallList {
         let rows: Vec<Vec<u16>> = (0..pos.len())
             .into_par_iter()
             .with_min_len(512)
@@ -59,7 +65,10 @@ impl WallList {
                 shapes
                     .iter()
                     .enumerate()
-                    .filter(|(_, s)| s.nearest(pos[i], 2.0 * radius[i]).is_some_and(|sp| sp.distance < range))
+                    .filter(|(_, s)| {
+                        s.nearest(pos[i], 2.0 * radius[i])
+                            .is_some_and(|sp| sp.distance < range)
+                    })
                     .map(|(w, _)| w as u16)
                     .collect()
             })

@@ -50,7 +50,11 @@ impl AnalyticShape {
     /// `max_depth` behind it.
     pub fn nearest(&self, c: Vec3, max_depth: f64) -> Option<SurfacePoint> {
         match *self {
-            AnalyticShape::Plane { point, normal, radius } => {
+            AnalyticShape::Plane {
+                point,
+                normal,
+                radius,
+            } => {
                 let d = (c - point).dot(normal);
                 if d < -max_depth {
                     return None;
@@ -61,9 +65,18 @@ impl AnalyticShape {
                         return None;
                     }
                 }
-                Some(SurfacePoint { distance: d, normal: -normal, point: foot })
+                Some(SurfacePoint {
+                    distance: d,
+                    normal: -normal,
+                    point: foot,
+                })
             }
-            AnalyticShape::CylinderInside { base, axis, radius, height } => {
+            AnalyticShape::CylinderInside {
+                base,
+                axis,
+                radius,
+                height,
+            } => {
                 let rel = c - base;
                 let h = rel.dot(axis);
                 if !(0.0..=height).contains(&h) {
@@ -79,7 +92,11 @@ impl AnalyticShape {
                     return None;
                 }
                 let n = radial / rho;
-                Some(SurfacePoint { distance: d, normal: n, point: base + h * axis + n * radius })
+                Some(SurfacePoint {
+                    distance: d,
+                    normal: n,
+                    point: base + h * axis + n * radius,
+                })
             }
         }
     }
@@ -88,10 +105,26 @@ impl AnalyticShape {
     /// leaves planes and cylinders unchanged).
     pub fn translated(&self, t: Vec3) -> AnalyticShape {
         match *self {
-            AnalyticShape::Plane { point, normal, radius } => AnalyticShape::Plane { point: point + t, normal, radius },
-            AnalyticShape::CylinderInside { base, axis, radius, height } => {
-                AnalyticShape::CylinderInside { base: base + t, axis, radius, height }
-            }
+            AnalyticShape::Plane {
+                point,
+                normal,
+                radius,
+            } => AnalyticShape::Plane {
+                point: point + t,
+                normal,
+                radius,
+            },
+            AnalyticShape::CylinderInside {
+                base,
+                axis,
+                radius,
+                height,
+            } => AnalyticShape::CylinderInside {
+                base: base + t,
+                axis,
+                radius,
+                height,
+            },
         }
     }
 
@@ -99,7 +132,11 @@ impl AnalyticShape {
     pub fn problem(&self) -> Option<String> {
         let unit = |v: Vec3| v.is_finite() && (v.length() - 1.0).abs() < 1e-9;
         match *self {
-            AnalyticShape::Plane { point, normal, radius } => {
+            AnalyticShape::Plane {
+                point,
+                normal,
+                radius,
+            } => {
                 if !point.is_finite() {
                     return Some("plane point is not finite".into());
                 }
@@ -113,7 +150,12 @@ impl AnalyticShape {
                 }
                 None
             }
-            AnalyticShape::CylinderInside { base, axis, radius, height } => {
+            AnalyticShape::CylinderInside {
+                base,
+                axis,
+                radius,
+                height,
+            } => {
                 if !base.is_finite() {
                     return Some("cylinder base is not finite".into());
                 }
@@ -135,18 +177,31 @@ mod tests {
 
     #[test]
     fn plane_distance_and_normal() {
-        let p = AnalyticShape::Plane { point: Vec3::ZERO, normal: Vec3::Z, radius: None };
+        let p = AnalyticShape::Plane {
+            point: Vec3::ZERO,
+            normal: Vec3::Z,
+            radius: None,
+        };
         let s = p.nearest(Vec3::new(1.0, 2.0, 0.3), 1.0).unwrap();
         assert_eq!(s.distance, 0.3);
         assert_eq!(s.normal, -Vec3::Z);
         assert_eq!(s.point, Vec3::new(1.0, 2.0, 0.0));
-        let disk = AnalyticShape::Plane { point: Vec3::ZERO, normal: Vec3::Z, radius: Some(0.5) };
+        let disk = AnalyticShape::Plane {
+            point: Vec3::ZERO,
+            normal: Vec3::Z,
+            radius: Some(0.5),
+        };
         assert!(disk.nearest(Vec3::new(1.0, 0.0, 0.1), 1.0).is_none());
     }
 
     #[test]
     fn cylinder_inside_distance() {
-        let c = AnalyticShape::CylinderInside { base: Vec3::ZERO, axis: Vec3::Z, radius: 0.0125, height: 0.072 };
+        let c = AnalyticShape::CylinderInside {
+            base: Vec3::ZERO,
+            axis: Vec3::Z,
+            radius: 0.0125,
+            height: 0.072,
+        };
         let s = c.nearest(Vec3::new(0.012, 0.0, 0.01), 1.0).unwrap();
         assert!((s.distance - 0.0005).abs() < 1e-15);
         assert_eq!(s.normal, Vec3::X);

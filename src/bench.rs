@@ -1,0 +1,249 @@
+//! `powdersim bench`: particle-steps per second on a settled dense bed (the FT4 bed:
+//! r 0.7–0.9 mm in a 25 mm cylinder, dt 2e-6 s), for the stepping alone.
+
+use crate::run::{RunOptions, Simulation};
+use crate::scenario::*;
+use powdersim_systems::fill::{FillRegion, RadiusDistribution};
+use powdersim_systems::material::MaterialProps;
+use powdersim_systems::neighbour::RebuildRule;
+use powdersim_systems::resources::Integrator;
+use powdersim_systems::walls::analytic::AnalyticShape;
+use powdersim_systems::Vec3;
+use serde::Serialize;
+use std::path::PathBuf;
+use std::time::Instant;
+
+/// Bench options.
+#[derive(Clone, Debug)]
+pub struct BenchOptions {
+    /// Particles in the bed.
+    pub particles: usize,
+    /// Wall seconds of stepping to measure.
+    pub seconds: f64,
+    /// Seed of the fill.
+    pub seed: u64,
+}
+
+/// One bench measurement.
+#[derive(Clone, Debug, Serialize)]
+pub struct BenchResult {
+    /// particles × steps / wall seconds.
+    pub particle_steps_per_second: f64,
+    /// Particles stepped.
+    pub particles: usize,
+    /// Rayon threads.
+    pub threads: usize,
+    /// Steps measured.
+    pub steps: u64,
+    /// Wall seconds measured.
+    pub wall_seconds: f64,
+    /// Neighbour builds during the measurement.
+    pub neighbour_builds: u64,
+    /// Candidate pairs in the list at the end.
+    pub candidate_pairs: usize,
+    /// Height of the bed top, m.
+    pub bed_top: f64,
+    /// The cached bed used.
+    pub bed: String,
+    /// Wall seconds per stage of the step during the measurement.
+    pub stage_seconds: std::collections::BTreeMap<String, f64>,
+}
+
+/// The bench material (the thesis's particle without rolling resistance or cohesion).
+pub fn bench_material() -> MaterialProps {
+    MaterialProps {
+        density: 2500.0,
+        kn: 1e5,
+        kt_over_kn: 1.0,
+        ct_over_cn: 1.0,
+        mu: 0.75,
+        restitution: 0.3,
+        mu_r: 0.0,
+        kc_n: 0.0,
+        sigma_c0: 0.0,
+        sigma_c1: 0.0,
+        muc_r: 0.0,
+    }
+}
+
+/// The bench scenario: `n` particles poured into a 25 mm cylinder and settled.
+pub fn bench_scenario(n: usize, seed: u64) -> Scenario {
+    let r_vessel = 0.0125;
+    let per_layer = 120.0;
+    let height = ((n as f64 / per_layer).ceil() + 2.0) * 1.8e-3 + 0.002;
+    let mut materials = std::collections::BTreeMap::new();
+    materials.insert("powder".to_string(), bench_material());
+    materials.insert("wall".to_string(), bench_material());
+    Scenario {
+        name: format!("bench_{n}"),
+        description: "settled dense bed for powdersim bench".into(),
+        seed,
+        materials,
+        pairs: vec![],
+        physics: PhysicsSpec {
+            gravity: Some(Vec3::new(0.0, 0.0, -9.81)),
+            spin: true,
+            integrator: Integrator::Gfx,
+            clamp_normal_tension: false,
+        },
+        time: TimeSpec {
+            duration: 0.0,
+            dt: DtSpec::Fixed(2e-6),
+        },
+        neighbour: NeighbourSpec {
+            skin_over_rmin: 0.3,
+            rebuild: RebuildRule::Displacement,
+        },
+        domain: DomainSpec {
+            min: Vec3::new(-0.02, -0.02, -0.01),
+            max: Vec3::new(0.02, 0.02, height + 0.02),
+        },
+        walls: vec![
+            WallSpec {
+                name: "floor".into(),
+                material: "wall".into(),
+                shape: AnalyticShape::Plane {
+                    point: Vec3::ZERO,
+                    normal: Vec3::Z,
+                    radius: None,
+                },
+                velocity: None,
+            },
+            WallSpec {
+                name: "vessel".into(),
+                material: "wall".into(),
+                shape: AnalyticShape::CylinderInside {
+                    base: Vec3::ZERO,
+                    axis: Vec3::Z,
+                    radius: r_vessel,
+                    height: height + 0.01,
+                },
+                velocity: None,
+            },
+        ],
+        particles: ParticleSource::Fill(FillSpec {
+            region: FillRegion::Cylinder {
+                base: Vec3::ZERO,
+                radius: r_vessel,
+                height,
+            },
+            count: n,
+            radius: RadiusDistribution::Uniform {
+                min: 0.7e-3,
+                max: 0.9e-3,
+            },
+            material: "powder".into(),
+            velocity: Vec3::new(0.0, 0.0, -0.1),
+            group: 0,
+            settle: SettleSpec {
+                mean_kinetic_energy: 1e-10,
+                max_time: 0.5,
+                min_time: 0.15,
+                check_interval: 0.005,
+            },
+            split_height: None,
+        }),
+        output: OutputSpec {
+            log_interval: 0.0,
+            restart_interval: None,
+        },
+    }
+}
+
+fn cache_path(n: usize, seed: u64) -> PathBuf {
+    std::env::temp_dir()
+        .join("powdersim-bench")
+        .join(format!("bed-{n}-seed{seed}-v2.restart.json"))
+}
+
+/// Returns the cached settled bed for `n` particles, making it first if needed.
+pub fn settled_bed(n: usize, seed: u64, progress: bool) -> anyhow::Result<PathBuf> {
+    let path = cache_path(n, seed);
+    if path.exists() {
+        return Ok(path);
+    }
+    let dir = path.parent().map(PathBuf::from).unwrap_or_default();
+    std::fs::create_dir_all(&dir)?;
+    eprintln!(
+        "bench: settling a {n}-particle bed once (cached in {})",
+        path.display()
+    );
+    let loaded = LoadedScenario {
+        scenario: bench_scenario(n, seed),
+        path: dir.join("bench.ron"),
+    };
+    let opts = RunOptions {
+        out: dir.join(format!("fill-{n}")),
+        progress,
+        interrupt: Default::default(),
+    };
+    crate::run::run(loaded, &opts)?;
+    std::fs::copy(opts.out.join("fill.restart.json"), &path)?;
+    Ok(path)
+}
+
+/// Runs the bench with the current rayon pool.
+pub fn bench(opts: &BenchOptions, progress: bool) -> anyhow::Result<BenchResult> {
+    let bed = settled_bed(opts.particles, opts.seed, progress)?;
+    let mut s = bench_scenario(opts.particles, opts.seed);
+    s.particles = ParticleSource::Restart(bed.display().to_string());
+    let loaded = LoadedScenario {
+        scenario: s,
+        path: bed.clone(),
+    };
+    let mut sim = Simulation::new(loaded)?;
+    let n = sim.particle_count();
+    for _ in 0..200 {
+        sim.step(); // warm-up
+    }
+    sim.world()
+        .insert_resource(powdersim_systems::timing::StageTimings::default());
+    let builds0 = sim
+        .world()
+        .resource::<powdersim_systems::resources::Counters>()
+        .neighbour_builds;
+    let start = Instant::now();
+    let mut steps = 0u64;
+    loop {
+        for _ in 0..100 {
+            sim.step();
+        }
+        steps += 100;
+        if start.elapsed().as_secs_f64() >= opts.seconds {
+            break;
+        }
+    }
+    let wall = start.elapsed().as_secs_f64();
+    let builds = sim
+        .world()
+        .resource::<powdersim_systems::resources::Counters>()
+        .neighbour_builds
+        - builds0;
+    let pairs = sim
+        .world()
+        .resource::<powdersim_systems::neighbour::system::ContactLists>()
+        .pairs
+        .len();
+    let bed_top = sim.bed_top();
+    let timings = sim
+        .world()
+        .resource::<powdersim_systems::timing::StageTimings>()
+        .clone();
+    let stage_seconds = powdersim_systems::timing::STAGE_NAMES
+        .iter()
+        .zip(timings.total.iter())
+        .map(|(n, d)| (n.to_string(), d.as_secs_f64()))
+        .collect();
+    Ok(BenchResult {
+        stage_seconds,
+        particle_steps_per_second: n as f64 * steps as f64 / wall,
+        particles: n,
+        threads: rayon::current_num_threads(),
+        steps,
+        wall_seconds: wall,
+        neighbour_builds: builds,
+        candidate_pairs: pairs,
+        bed_top,
+        bed: bed.display().to_string(),
+    })
+}

@@ -1,0 +1,13 @@
+//! powdersim: the facade crate — scenario schema and loading, building an app from a
+//! scenario, the run driver, `check` and `bench`. The `powdersim` binary is a thin CLI
+//! over these.
+
+pub mod app;
+pub mod bench;
+pub mod check;
+pub mod io;
+pub mod run;
+pub mod scenario;
+
+pub use powdersim_plugins as plugins;
+pub use powdersim_systems as systems;
