@@ -1,0 +1,452 @@
+//! Sphere–triangle-mesh contact with feature priority and de-duplication (DESIGN.md §6).
+//!
+//! The closest point on each triangle and its feature (face, edge, vertex) come from our own
+//! implementation of Ericson's "closest point on triangle" (Real-Time Collision Detection,
+//! §5.1.5), which classifies the Voronoi region exactly and is allocation-free; parry is used
+//! only for the BVH that collects candidate triangles (its own internal-edge handling is not
+//! used). A face contact takes its normal from the triangle's plane and its distance from the
+//! plane, so a tessellated flat floor gives exactly what an analytic plane gives.
+//!
+//! Per sphere (centre `c`, radius `r`, extra `reach`, all in the mesh's local frame):
+//! 1. candidates: triangles whose AABB meets the cube `c ± (r + reach)` (BVH query);
+//! 2. per triangle: closest point and feature; kept when its distance is `< r + reach`;
+//! 3. every face contact is kept;
+//! 4. an edge contact is dropped when a triangle sharing that edge has a face contact, or when
+//!    the same edge is already kept (the two triangles of an edge both report it);
+//! 5. a vertex contact is dropped when any kept contact uses that vertex (a face of a triangle
+//!    containing it, an edge ending at it, the same vertex);
+//! 6. merging, deepest first: a contact is dropped when its closest point coincides with a
+//!    kept one (within `coincidence_rel · r`) or its normal is within `merge_angle` of a kept
+//!    one (one surface tessellated into facets). Two faces with clearly different normals (a
+//!    concave corner) both stay.
+//!
+//! Walls are two-sided: the normal points from the wall towards the sphere centre.
+//! Known limit: at a concave crease deeper than the sphere can reach without its centre
+//! crossing the crease's bisector, an edge contact on a neighbouring crease edge can survive.
+
+use std::collections::HashMap;
+
+use glam::DVec3;
+use parry3d_f64::bounding_volume::Aabb;
+use parry3d_f64::shape::TriMesh;
+
+use super::mesh::TriangleMesh;
+use super::mesh_io::MeshError;
+
+/// Which part of the mesh a contact's closest point lies on.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Feature {
+    /// The interior of triangle `.0`.
+    Face(u32),
+    /// Edge `.1` (0: v0→v1, 1: v1→v2, 2: v2→v0) of triangle `.0`.
+    Edge(u32, u8),
+    /// The vertex with this index (the lowest index among vertices at that position).
+    Vertex(u32),
+}
+
+/// One de-duplicated sphere–wall contact.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SurfaceContact {
+    /// Closest point on the wall, m (mesh frame).
+    pub point: DVec3,
+    /// Unit normal from the wall towards the sphere centre.
+    pub normal: DVec3,
+    /// `r − distance`, m (negative for a contact within reach but not touching).
+    pub overlap: f64,
+    /// The feature the closest point lies on.
+    pub feature: Feature,
+}
+
+/// Tolerances of the de-duplication.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ContactOptions {
+    /// Contacts whose closest points are closer than this × radius are one contact (1e-9).
+    pub coincidence_rel: f64,
+    /// Contacts whose normals differ by less than this angle are one contact, rad (10°).
+    pub merge_angle: f64,
+}
+
+impl Default for ContactOptions {
+    fn default() -> Self {
+        Self {
+            coincidence_rel: 1e-9,
+            merge_angle: 10f64.to_radians(),
+        }
+    }
+}
+
+/// Feature of a triangle's closest point, local to the triangle.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum TriFeature {
+    /// Inside the triangle.
+    Face,
+    /// On edge k (0: ab, 1: bc, 2: ca).
+    Edge(u8),
+    /// At corner k (0: a, 1: b, 2: c).
+    Vertex(u8),
+}
+
+/// Closest point on triangle `abc` to `p` and its feature (Ericson, RTCD §5.1.5).
+pub fn closest_point_on_triangle(p: DVec3, a: DVec3, b: DVec3, c: DVec3) -> (DVec3, TriFeature) {
+    let (ab, ac, ap) = (b - a, c - a, p - a);
+    let (d1, d2) = (ab.dot(ap), ac.dot(ap));
+    if d1 <= 0.0 && d2 <= 0.0 {
+        return (a, TriFeature::Vertex(0));
+    }
+    let bp = p - b;
+    let (d3, d4) = (ab.dot(bp), ac.dot(bp));
+    if d3 >= 0.0 && d4 <= d3 {
+        return (b, TriFeature::Vertex(1));
+    }
+    let vc = d1 * d4 - d3 * d2;
+    if vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0 {
+        return (a + ab * (d1 / (d1 - d3)), TriFeature::Edge(0));
+    }
+    let cp = p - c;
+    let (d5, d6) = (ab.dot(cp), ac.dot(cp));
+    if d6 >= 0.0 && d5 <= d6 {
+        return (c, TriFeature::Vertex(2));
+    }
+    let vb = d5 * d2 - d1 * d6;
+    if vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0 {
+        return (a + ac * (d2 / (d2 - d6)), TriFeature::Edge(2));
+    }
+    let va = d3 * d6 - d5 * d4;
+    if va <= 0.0 && d4 - d3 >= 0.0 && d5 - d6 >= 0.0 {
+        let w = (d4 - d3) / ((d4 - d3) + (d5 - d6));
+        return (b + (c - b) * w, TriFeature::Edge(1));
+    }
+    let denom = 1.0 / (va + vb + vc);
+    (a + ab * (vb * denom) + ac * (vc * denom), TriFeature::Face)
+}
+
+/// A candidate contact before de-duplication.
+#[derive(Clone, Copy, Debug)]
+struct Raw {
+    tri: u32,
+    kind: TriFeature,
+    /// Edge id (for edges) or canonical vertex id (for vertices).
+    id: u32,
+    point: DVec3,
+    normal: DVec3,
+    dist: f64,
+}
+
+/// Reusable buffers for [`ContactMesh::sphere_contacts`] (no allocation once warmed up).
+#[derive(Clone, Debug, Default)]
+pub struct ContactScratch {
+    raw: Vec<Raw>,
+    kept: Vec<Raw>,
+}
+
+/// A wall mesh prepared for sphere contacts: parry `TriMesh` (BVH) plus edge adjacency.
+#[derive(Clone)]
+pub struct ContactMesh {
+    trimesh: TriMesh,
+    normals: Vec<DVec3>,
+    /// Canonical vertex id (lowest index at the same position) per vertex.
+    canon: Vec<u32>,
+    /// Edge id of each triangle edge.
+    tri_edges: Vec<[u32; 3]>,
+    /// Canonical end vertices of each edge.
+    edge_verts: Vec<[u32; 2]>,
+    /// CSR offsets into `edge_tris`, one more than the edge count.
+    edge_start: Vec<u32>,
+    /// Triangles around each edge.
+    edge_tris: Vec<u32>,
+    options: ContactOptions,
+    removed: usize,
+}
+
+impl std::fmt::Debug for ContactMesh {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("ContactMesh")
+            .field("triangles", &self.normals.len())
+            .field("edges", &self.edge_verts.len())
+            .field("options", &self.options)
+            .finish()
+    }
+}
+
+impl ContactMesh {
+    /// Prepares `mesh` with the default [`ContactOptions`].
+    pub fn new(mesh: &TriangleMesh) -> Result<Self, MeshError> {
+        Self::with_options(mesh, ContactOptions::default())
+    }
+
+    /// Prepares `mesh`: validates it, drops degenerate triangles, builds the BVH and the
+    /// edge→triangle adjacency (vertices at bit-identical positions count as one).
+    pub fn with_options(mesh: &TriangleMesh, options: ContactOptions) -> Result<Self, MeshError> {
+        let bad = |name, value: f64| MeshError::InvalidParameter {
+            name,
+            value,
+            requirement: "must be finite and >= 0",
+        };
+        if !(options.coincidence_rel.is_finite() && options.coincidence_rel >= 0.0) {
+            return Err(bad("coincidence_rel", options.coincidence_rel));
+        }
+        if !(options.merge_angle.is_finite() && options.merge_angle >= 0.0) {
+            return Err(bad("merge_angle", options.merge_angle));
+        }
+        let mut cleaned = mesh.clone();
+        let errors = cleaned.errors();
+        if !errors.is_empty() {
+            return Err(MeshError::invalid_mesh(&errors));
+        }
+        let removed = cleaned.clean();
+        let trimesh = cleaned.to_trimesh()?;
+        let normals = (0..cleaned.triangles.len())
+            .map(|t| cleaned.triangle_normal(t).unwrap_or(DVec3::Z))
+            .collect();
+        let mut first_at: HashMap<[u64; 3], u32> = HashMap::new();
+        let canon: Vec<u32> = cleaned
+            .vertices
+            .iter()
+            .enumerate()
+            .map(|(i, v)| {
+                let key = [
+                    (v.x + 0.0).to_bits(),
+                    (v.y + 0.0).to_bits(),
+                    (v.z + 0.0).to_bits(),
+                ];
+                *first_at.entry(key).or_insert(i as u32)
+            })
+            .collect();
+        let mut edge_ids: HashMap<[u32; 2], u32> = HashMap::new();
+        let mut edge_verts = Vec::new();
+        let mut tri_edges = Vec::with_capacity(cleaned.triangles.len());
+        for tri in &cleaned.triangles {
+            let mut ids = [0u32; 3];
+            for (k, id) in ids.iter_mut().enumerate() {
+                let (a, b) = (canon[tri[k] as usize], canon[tri[(k + 1) % 3] as usize]);
+                let key = [a.min(b), a.max(b)];
+                *id = *edge_ids.entry(key).or_insert_with(|| {
+                    edge_verts.push(key);
+                    (edge_verts.len() - 1) as u32
+                });
+            }
+            tri_edges.push(ids);
+        }
+        let mut edge_start = vec![0u32; edge_verts.len() + 1];
+        for ids in &tri_edges {
+            for &e in ids {
+                edge_start[e as usize + 1] += 1;
+            }
+        }
+        for e in 0..edge_verts.len() {
+            edge_start[e + 1] += edge_start[e];
+        }
+        let mut fill = edge_start.clone();
+        let mut edge_tris = vec![0u32; edge_start[edge_verts.len()] as usize];
+        for (t, ids) in tri_edges.iter().enumerate() {
+            for &e in ids {
+                edge_tris[fill[e as usize] as usize] = t as u32;
+                fill[e as usize] += 1;
+            }
+        }
+        Ok(Self {
+            trimesh,
+            normals,
+            canon,
+            tri_edges,
+            edge_verts,
+            edge_start,
+            edge_tris,
+            options,
+            removed,
+        })
+    }
+
+    /// The parry mesh (vertices, triangles and BVH) the contacts refer to.
+    pub fn trimesh(&self) -> &TriMesh {
+        &self.trimesh
+    }
+
+    /// Number of triangles (after dropping degenerate ones).
+    pub fn num_triangles(&self) -> usize {
+        self.normals.len()
+    }
+
+    /// How many degenerate triangles were dropped when preparing the mesh.
+    pub fn removed_degenerate(&self) -> usize {
+        self.removed
+    }
+
+    /// The de-duplication tolerances in use.
+    pub fn options(&self) -> ContactOptions {
+        self.options
+    }
+
+    /// Unit normal (right-hand rule) of triangle `t`.
+    pub fn triangle_normal(&self, t: u32) -> DVec3 {
+        self.normals[t as usize]
+    }
+
+    /// Triangles sharing edge `edge` (0..3) of triangle `tri`, `tri` included.
+    pub fn edge_triangles(&self, tri: u32, edge: u8) -> &[u32] {
+        let e = self.tri_edges[tri as usize][edge as usize] as usize;
+        &self.edge_tris[self.edge_start[e] as usize..self.edge_start[e + 1] as usize]
+    }
+
+    /// Convenience form of [`ContactMesh::sphere_contacts`] that allocates its result.
+    pub fn contacts(
+        &self,
+        centre: DVec3,
+        radius: f64,
+        reach: f64,
+    ) -> Result<Vec<SurfaceContact>, MeshError> {
+        let mut out = Vec::new();
+        self.sphere_contacts(
+            centre,
+            radius,
+            reach,
+            &mut ContactScratch::default(),
+            &mut out,
+        )?;
+        Ok(out)
+    }
+
+    /// De-duplicated contacts of a sphere (mesh frame) into `out` (cleared first), keeping
+    /// those whose distance is below `radius + reach`; returns how many.
+    ///
+    /// Errors on a non-finite centre, a radius that is not finite and positive, or a
+    /// negative or non-finite reach.
+    pub fn sphere_contacts(
+        &self,
+        centre: DVec3,
+        radius: f64,
+        reach: f64,
+        scratch: &mut ContactScratch,
+        out: &mut Vec<SurfaceContact>,
+    ) -> Result<usize, MeshError> {
+        out.clear();
+        let requirement =
+            "sphere centre must be finite, radius finite and > 0, reach finite and >= 0";
+        for (name, value, ok) in [
+            ("centre", centre.x + centre.y + centre.z, centre.is_finite()),
+            ("radius", radius, radius.is_finite() && radius > 0.0),
+            ("reach", reach, reach.is_finite() && reach >= 0.0),
+        ] {
+            if !ok {
+                return Err(MeshError::InvalidParameter {
+                    name,
+                    value,
+                    requirement,
+                });
+            }
+        }
+        self.collect(centre, radius + reach, &mut scratch.raw);
+        self.deduplicate(scratch);
+        let kept = &mut scratch.kept;
+        kept.sort_unstable_by(|a, b| {
+            a.dist
+                .total_cmp(&b.dist)
+                .then(rank(a.kind).cmp(&rank(b.kind)))
+                .then(a.tri.cmp(&b.tri))
+        });
+        let tol = self.options.coincidence_rel * radius;
+        let cos_merge = self.options.merge_angle.cos();
+        for c in kept.iter() {
+            let merged = out.iter().any(|o: &SurfaceContact| {
+                o.point.distance(c.point) <= tol || o.normal.dot(c.normal) >= cos_merge
+            });
+            if !merged {
+                out.push(SurfaceContact {
+                    point: c.point,
+                    normal: c.normal,
+                    overlap: radius - c.dist,
+                    feature: match c.kind {
+                        TriFeature::Face => Feature::Face(c.tri),
+                        TriFeature::Edge(k) => Feature::Edge(c.tri, k),
+                        TriFeature::Vertex(_) => Feature::Vertex(c.id),
+                    },
+                });
+            }
+        }
+        Ok(out.len())
+    }
+
+    /// Closest point and feature of every triangle within `range` of `centre`.
+    fn collect(&self, centre: DVec3, range: f64, raw: &mut Vec<Raw>) {
+        raw.clear();
+        let aabb = Aabb::new(centre - DVec3::splat(range), centre + DVec3::splat(range));
+        let vertices = self.trimesh.vertices();
+        let indices = self.trimesh.indices();
+        for t in self.trimesh.bvh().intersect_aabb(&aabb) {
+            let tri = indices[t as usize];
+            let [a, b, c] = tri.map(|i| vertices[i as usize]);
+            let n = self.normals[t as usize];
+            let (point, kind) = closest_point_on_triangle(centre, a, b, c);
+            let (point, normal, dist) = if kind == TriFeature::Face {
+                let signed = (centre - a).dot(n);
+                let normal = if signed >= 0.0 { n } else { -n };
+                (centre - normal * signed.abs(), normal, signed.abs())
+            } else {
+                let d = centre - point;
+                let dist = d.length();
+                let normal = if dist > 0.0 { d / dist } else { n };
+                (point, if normal.is_finite() { normal } else { n }, dist)
+            };
+            if dist >= range {
+                continue;
+            }
+            let id = match kind {
+                TriFeature::Face => 0,
+                TriFeature::Edge(k) => self.tri_edges[t as usize][k as usize],
+                TriFeature::Vertex(k) => self.canon[tri[k as usize] as usize],
+            };
+            raw.push(Raw {
+                tri: t,
+                kind,
+                id,
+                point,
+                normal,
+                dist,
+            });
+        }
+    }
+
+    /// Steps 3–5 of the module doc: faces, then edges, then vertices, into `scratch.kept`.
+    fn deduplicate(&self, scratch: &mut ContactScratch) {
+        let (raw, kept) = (&scratch.raw, &mut scratch.kept);
+        kept.clear();
+        kept.extend(raw.iter().filter(|c| c.kind == TriFeature::Face));
+        let faces = kept.len();
+        for c in raw.iter().filter(|c| matches!(c.kind, TriFeature::Edge(_))) {
+            let e = c.id as usize;
+            let around =
+                &self.edge_tris[self.edge_start[e] as usize..self.edge_start[e + 1] as usize];
+            let face_next_to_it = kept[..faces].iter().any(|f| around.contains(&f.tri));
+            let already = kept[faces..].iter().any(|k| k.id == c.id);
+            if !face_next_to_it && !already {
+                kept.push(*c);
+            }
+        }
+        let indices = self.trimesh.indices();
+        for c in raw
+            .iter()
+            .filter(|c| matches!(c.kind, TriFeature::Vertex(_)))
+        {
+            let v = c.id;
+            let used = kept.iter().any(|k| match k.kind {
+                TriFeature::Face => indices[k.tri as usize]
+                    .iter()
+                    .any(|&i| self.canon[i as usize] == v),
+                TriFeature::Edge(_) => self.edge_verts[k.id as usize].contains(&v),
+                TriFeature::Vertex(_) => k.id == v,
+            });
+            if !used {
+                kept.push(*c);
+            }
+        }
+    }
+}
+
+/// Merge priority of a feature: faces first.
+fn rank(kind: TriFeature) -> u8 {
+    match kind {
+        TriFeature::Face => 0,
+        TriFeature::Edge(_) => 1,
+        TriFeature::Vertex(_) => 2,
+    }
+}
