@@ -16,6 +16,8 @@ pub mod tri_contact;
 
 #[cfg(test)]
 mod mesh_io_tests;
+#[cfg(test)]
+mod tri_contact_tests;
 
 pub use ft4::{ft4_blade, ft4_vessel, BladeParams, VesselParams};
 pub use mesh::{BoundingBox, MeshIssue, Severity, TriangleMesh};

@@ -15,14 +15,25 @@
 //!    the same edge is already kept (the two triangles of an edge both report it);
 //! 5. a vertex contact is dropped when any kept contact uses that vertex (a face of a triangle
 //!    containing it, an edge ending at it, the same vertex);
-//! 6. merging, deepest first: a contact is dropped when its closest point coincides with a
-//!    kept one (within `coincidence_rel · r`) or its normal is within `merge_angle` of a kept
-//!    one (one surface tessellated into facets). Two faces with clearly different normals (a
-//!    concave corner) both stay.
+//! 6. merging, deepest first (ties: face before edge before vertex): a contact is dropped
+//!    when its closest point is not in front of the tangent plane of a kept one, i.e.
+//!    `(p − p_k)·n_k <= coincidence_rel · r` (this covers closest points that coincide: a
+//!    sphere exactly on a seam), or when its normal is within `merge_angle` of a kept one's
+//!    (one smooth surface tessellated into facets). Two faces with clearly different normals
+//!    (a concave corner) both stay: each closest point is in front of the other's plane.
+//!
+//! Why the tangent-plane test: rules 4–5 alone are not enough on a finely tessellated flat
+//! floor. A sphere over triangle A also reaches edges and vertices of triangles two or more
+//! triangles away, whose neighbours have no face contact; those closest points lie in A's
+//! plane and the test drops them (`many_triangles_meeting_at_a_vertex_give_one_contact` fails
+//! without it). On a convex surface every other closest point lies behind the deepest
+//! contact's tangent plane; in a concave corner the other face's point lies in front of it.
+//! Rules 4–5 are implied by rule 6 with this ordering; they stay as a cheap first pass.
 //!
 //! Walls are two-sided: the normal points from the wall towards the sphere centre.
-//! Known limit: at a concave crease deeper than the sphere can reach without its centre
-//! crossing the crease's bisector, an edge contact on a neighbouring crease edge can survive.
+//! Known limit: on a faceted concave surface (the inside of a meshed cylinder) the merged
+//! contact's normal switches from one facet's to the next at the seam: a jump of up to the
+//! facet angle (3.75° for 96 segments). Use the analytic cylinder where that matters.
 
 use std::collections::HashMap;
 
@@ -60,9 +71,10 @@ pub struct SurfaceContact {
 /// Tolerances of the de-duplication.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ContactOptions {
-    /// Contacts whose closest points are closer than this × radius are one contact (1e-9).
+    /// "On the tangent plane" / "coincident" tolerance, × radius (1e-9).
     pub coincidence_rel: f64,
-    /// Contacts whose normals differ by less than this angle are one contact, rad (10°).
+    /// Contacts whose normals differ by less than this angle are one contact, rad (10°;
+    /// 0 disables this merge).
     pub merge_angle: f64,
 }
 
@@ -347,8 +359,9 @@ impl ContactMesh {
         let tol = self.options.coincidence_rel * radius;
         let cos_merge = self.options.merge_angle.cos();
         for c in kept.iter() {
+            // Coincident points are the special case `c.point == o.point` of "on the plane".
             let merged = out.iter().any(|o: &SurfaceContact| {
-                o.point.distance(c.point) <= tol || o.normal.dot(c.normal) >= cos_merge
+                (c.point - o.point).dot(o.normal) <= tol || o.normal.dot(c.normal) > cos_merge
             });
             if !merged {
                 out.push(SurfaceContact {
