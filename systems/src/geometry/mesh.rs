@@ -106,7 +106,8 @@ pub fn is_degenerate(a: DVec3, b: DVec3, c: DVec3) -> bool {
         .max((c - b).length_squared())
         .max((a - c).length_squared());
     let cross = (b - a).cross(c - a).length();
-    !(cross > DEGENERATE_REL * longest) || !cross.is_finite()
+    let has_area = cross.is_finite() && cross > DEGENERATE_REL * longest;
+    !has_area
 }
 
 impl TriangleMesh {

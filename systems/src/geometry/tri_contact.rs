@@ -10,25 +10,29 @@
 //! Per sphere (centre `c`, radius `r`, extra `reach`, all in the mesh's local frame):
 //! 1. candidates: triangles whose AABB meets the cube `c ± (r + reach)` (BVH query);
 //! 2. per triangle: closest point and feature; kept when its distance is `< r + reach`;
-//! 3. every face contact is kept;
-//! 4. an edge contact is dropped when a triangle sharing that edge has a face contact, or when
-//!    the same edge is already kept (the two triangles of an edge both report it);
-//! 5. a vertex contact is dropped when any kept contact uses that vertex (a face of a triangle
-//!    containing it, an edge ending at it, the same vertex);
-//! 6. merging, deepest first (ties: face before edge before vertex): a contact is dropped
-//!    when its closest point is not in front of the tangent plane of a kept one, i.e.
-//!    `(p − p_k)·n_k <= coincidence_rel · r` (this covers closest points that coincide: a
-//!    sphere exactly on a seam), or when its normal is within `merge_angle` of a kept one's
-//!    (one smooth surface tessellated into facets). Two faces with clearly different normals
-//!    (a concave corner) both stay: each closest point is in front of the other's plane.
+//! 3. deepest first (ties: face before edge before vertex, then triangle index), each candidate
+//!    is accepted unless an accepted contact `k` supersedes it:
+//!    - (a) it is an edge of a triangle around which `k` is a face contact, or `k` is that edge
+//!      (DESIGN.md: drop an edge next to a face contact; both triangles report an edge);
+//!    - (b) it is a vertex that `k` uses (a face of a triangle containing it, an edge ending at
+//!      it, the same vertex) (DESIGN.md: drop a vertex used by a kept contact);
+//!    - (c) its closest point is not in front of `k`'s tangent plane:
+//!      `(p − p_k)·n_k <= coincidence_rel · r` (this covers closest points that coincide: a
+//!      sphere exactly on a seam);
+//!    - (d) its normal is within `merge_angle` of `k`'s (one smooth surface tessellated into
+//!      facets).
 //!
-//! Why the tangent-plane test: rules 4–5 alone are not enough on a finely tessellated flat
+//!    Two faces with clearly different normals (a concave corner) both stay: each closest
+//!    point is in front of the other's plane.
+//!
+//! Why the tangent-plane test: rules a and b alone are not enough on a finely tessellated flat
 //! floor. A sphere over triangle A also reaches edges and vertices of triangles two or more
 //! triangles away, whose neighbours have no face contact; those closest points lie in A's
-//! plane and the test drops them (`many_triangles_meeting_at_a_vertex_give_one_contact` fails
-//! without it). On a convex surface every other closest point lies behind the deepest
-//! contact's tangent plane; in a concave corner the other face's point lies in front of it.
-//! Rules 4–5 are implied by rule 6 with this ordering; they stay as a cheap first pass.
+//! plane and rule c drops them (the flat-floor tests fail without it). On a convex surface
+//! every other closest point lies behind the deepest contact's tangent plane; in a concave
+//! corner the other face's point lies in front of it. With the deepest-first order, rules a
+//! and b are implied by rule c (breaking them fails no test); they are kept as the exact,
+//! topological form of DESIGN.md's rules.
 //!
 //! Walls are two-sided: the normal points from the wall towards the sphere centre.
 //! Known limit: on a faceted concave surface (the inside of a meshed cylinder) the merged
@@ -132,7 +136,7 @@ pub fn closest_point_on_triangle(p: DVec3, a: DVec3, b: DVec3, c: DVec3) -> (DVe
     (a + ab * (vb * denom) + ac * (vc * denom), TriFeature::Face)
 }
 
-/// A candidate contact before de-duplication.
+/// A candidate contact before (and, once accepted, after) de-duplication.
 #[derive(Clone, Copy, Debug)]
 struct Raw {
     tri: u32,
@@ -347,10 +351,9 @@ impl ContactMesh {
                 });
             }
         }
-        self.collect(centre, radius + reach, &mut scratch.raw);
-        self.deduplicate(scratch);
-        let kept = &mut scratch.kept;
-        kept.sort_unstable_by(|a, b| {
+        let (raw, kept) = (&mut scratch.raw, &mut scratch.kept);
+        self.collect(centre, radius + reach, raw);
+        raw.sort_unstable_by(|a, b| {
             a.dist
                 .total_cmp(&b.dist)
                 .then(rank(a.kind).cmp(&rank(b.kind)))
@@ -358,24 +361,22 @@ impl ContactMesh {
         });
         let tol = self.options.coincidence_rel * radius;
         let cos_merge = self.options.merge_angle.cos();
-        for c in kept.iter() {
-            // Coincident points are the special case `c.point == o.point` of "on the plane".
-            let merged = out.iter().any(|o: &SurfaceContact| {
-                (c.point - o.point).dot(o.normal) <= tol || o.normal.dot(c.normal) > cos_merge
-            });
-            if !merged {
-                out.push(SurfaceContact {
-                    point: c.point,
-                    normal: c.normal,
-                    overlap: radius - c.dist,
-                    feature: match c.kind {
-                        TriFeature::Face => Feature::Face(c.tri),
-                        TriFeature::Edge(k) => Feature::Edge(c.tri, k),
-                        TriFeature::Vertex(_) => Feature::Vertex(c.id),
-                    },
-                });
+        kept.clear();
+        for c in raw.iter() {
+            if !kept.iter().any(|k| self.supersedes(k, c, tol, cos_merge)) {
+                kept.push(*c);
             }
         }
+        out.extend(kept.iter().map(|c| SurfaceContact {
+            point: c.point,
+            normal: c.normal,
+            overlap: radius - c.dist,
+            feature: match c.kind {
+                TriFeature::Face => Feature::Face(c.tri),
+                TriFeature::Edge(k) => Feature::Edge(c.tri, k),
+                TriFeature::Vertex(_) => Feature::Vertex(c.id),
+            },
+        }));
         Ok(out.len())
     }
 
@@ -419,39 +420,29 @@ impl ContactMesh {
         }
     }
 
-    /// Steps 3–5 of the module doc: faces, then edges, then vertices, into `scratch.kept`.
-    fn deduplicate(&self, scratch: &mut ContactScratch) {
-        let (raw, kept) = (&scratch.raw, &mut scratch.kept);
-        kept.clear();
-        kept.extend(raw.iter().filter(|c| c.kind == TriFeature::Face));
-        let faces = kept.len();
-        for c in raw.iter().filter(|c| matches!(c.kind, TriFeature::Edge(_))) {
-            let e = c.id as usize;
-            let around =
-                &self.edge_tris[self.edge_start[e] as usize..self.edge_start[e + 1] as usize];
-            let face_next_to_it = kept[..faces].iter().any(|f| around.contains(&f.tri));
-            let already = kept[faces..].iter().any(|k| k.id == c.id);
-            if !face_next_to_it && !already {
-                kept.push(*c);
+    /// Whether the kept contact `k` makes the (not deeper) candidate `c` redundant.
+    fn supersedes(&self, k: &Raw, c: &Raw, tol: f64, cos_merge: f64) -> bool {
+        let adjacent = match (c.kind, k.kind) {
+            // Rule 4: an edge next to a face contact, or an edge already kept.
+            (TriFeature::Edge(_), TriFeature::Face) => {
+                self.edge_tris[self.edge_start[c.id as usize] as usize
+                    ..self.edge_start[c.id as usize + 1] as usize]
+                    .contains(&k.tri)
             }
-        }
-        let indices = self.trimesh.indices();
-        for c in raw
-            .iter()
-            .filter(|c| matches!(c.kind, TriFeature::Vertex(_)))
-        {
-            let v = c.id;
-            let used = kept.iter().any(|k| match k.kind {
-                TriFeature::Face => indices[k.tri as usize]
-                    .iter()
-                    .any(|&i| self.canon[i as usize] == v),
-                TriFeature::Edge(_) => self.edge_verts[k.id as usize].contains(&v),
-                TriFeature::Vertex(_) => k.id == v,
-            });
-            if !used {
-                kept.push(*c);
+            (TriFeature::Edge(_), TriFeature::Edge(_)) => k.id == c.id,
+            // Rule 5: a vertex used by a kept contact.
+            (TriFeature::Vertex(_), TriFeature::Face) => self.trimesh.indices()[k.tri as usize]
+                .iter()
+                .any(|&i| self.canon[i as usize] == c.id),
+            (TriFeature::Vertex(_), TriFeature::Edge(_)) => {
+                self.edge_verts[k.id as usize].contains(&c.id)
             }
-        }
+            (TriFeature::Vertex(_), TriFeature::Vertex(_)) => k.id == c.id,
+            _ => false,
+        };
+        // Rule 6: on or behind k's tangent plane (coincident points included), or nearly
+        // parallel normals.
+        adjacent || (c.point - k.point).dot(k.normal) <= tol || k.normal.dot(c.normal) > cos_merge
     }
 }
 

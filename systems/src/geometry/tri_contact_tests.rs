@@ -457,6 +457,18 @@ fn measure_query_cost() {
                 .unwrap();
         }
         let ns = start.elapsed().as_nanos() as f64 / centres.len() as f64;
+        let start = std::time::Instant::now();
+        let mut leaves = 0;
+        for &c in &centres {
+            let h = DVec3::splat(R);
+            let aabb = parry3d_f64::bounding_volume::Aabb::new(c - h, c + h);
+            leaves += cm.trimesh().bvh().intersect_aabb(&aabb).count();
+        }
+        let bvh_ns = start.elapsed().as_nanos() as f64 / centres.len() as f64;
+        println!(
+            "{name}: BVH query alone {bvh_ns:.0} ns, {} candidates/query",
+            leaves / centres.len()
+        );
         println!(
             "{name}: {} triangles, {ns:.0} ns/query, {total} contacts",
             cm.num_triangles()
