@@ -475,3 +475,15 @@ fn measure_query_cost() {
         );
     }
 }
+
+#[test]
+fn sphere_on_the_blade_top_gets_one_contact() {
+    let p = BladeParams::default();
+    let cm = ContactMesh::new(&ft4_blade(&p).unwrap()).unwrap();
+    // Above the middle of a blade's flat top cap (rotated by twist/2 at the top).
+    let (sin, cos) = (p.twist / 2.0).sin_cos();
+    for (u, w) in [(0.007, 0.0), (0.009, 0.0004), (0.0114, -0.0007)] {
+        let top = DVec3::new(u * cos - w * sin, u * sin + w * cos, p.axial_height);
+        assert_plane_contact(&cm, top + DVec3::Z * 0.6 * R, top, DVec3::Z, "blade top");
+    }
+}
