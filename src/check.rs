@@ -100,7 +100,7 @@ pub fn check(loaded: &LoadedScenario) -> CheckReport {
         dt,
         dt_over_t_col: ratio,
         particles,
-        estimated_memory_bytes: (particles as u64) * 1500 + 16 << 20,
+        estimated_memory_bytes: (particles as u64) * 1500 + (16 << 20),
         warnings,
         errors,
     }

@@ -57,6 +57,16 @@ pub struct Force(pub Vec3);
 #[derive(Component, Clone, Copy, Debug, PartialEq, Default)]
 pub struct Torque(pub Vec3);
 
+/// Force and torque of the previous step (the Verlet kick needs a(t) after the force
+/// stage has overwritten `Force`).
+#[derive(Component, Clone, Copy, Debug, PartialEq, Default)]
+pub struct PreviousForce {
+    /// Force, N.
+    pub force: Vec3,
+    /// Torque, N·m.
+    pub torque: Vec3,
+}
+
 /// Index of the particle's material in the pair table.
 #[derive(Component, Clone, Copy, Debug, PartialEq, Eq, Default)]
 pub struct MaterialId(pub u16);
@@ -92,6 +102,7 @@ pub struct ParticleSpec {
 }
 
 /// The component bundle of a particle built from its spec.
+#[allow(clippy::type_complexity)]
 pub fn particle_bundle(
     s: &ParticleSpec,
 ) -> (
@@ -103,6 +114,7 @@ pub fn particle_bundle(
     AngularVelocity,
     Force,
     Torque,
+    PreviousForce,
     MaterialId,
     Group,
     Slot,
@@ -116,6 +128,7 @@ pub fn particle_bundle(
         AngularVelocity(s.angular_velocity),
         Force::default(),
         Torque::default(),
+        PreviousForce::default(),
         MaterialId(s.material),
         Group(s.group),
         Slot(u32::MAX),

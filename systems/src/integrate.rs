@@ -47,42 +47,59 @@ pub fn integrate_spin_gfx(
     }
 }
 
-/// Verlet first half: `v += h/2 a(t)`, `x += h v` (uses the previous step's force).
+/// Verlet first half: `x += h v + h²/2 a(t)` and the velocity the force stage sees is
+/// the prediction `v + h a(t)` (Groot–Warren λ = 1), so velocity-dependent forces
+/// (damping) are evaluated at the new time rather than half a step late.
 pub fn verlet_drift(
     time: Res<SimTime>,
-    mut q: Query<(&Mass, &Force, &mut Position, &mut Velocity)>,
+    mut q: Query<(
+        &Mass,
+        &Force,
+        &mut PreviousForce,
+        &mut Position,
+        &mut Velocity,
+    )>,
 ) {
     let h = time.dt;
-    for (m, f, mut x, mut v) in &mut q {
-        half_kick(&mut v.0, f.0 * m.inv_mass, h);
-        drift(&mut x.0, v.0, h);
+    for (m, f, mut prev, mut x, mut v) in &mut q {
+        let a = f.0 * m.inv_mass;
+        x.0 += h * v.0 + 0.5 * h * h * a;
+        v.0 += h * a;
+        prev.force = f.0;
     }
 }
 
-/// Verlet second half: `v += h/2 a(t + h)`.
-pub fn verlet_kick(time: Res<SimTime>, mut q: Query<(&Mass, &Force, &mut Velocity)>) {
+/// Verlet second half: `v(t+h) = v(t) + h/2 (a(t) + a(t+h))`, from the predicted velocity.
+pub fn verlet_kick(
+    time: Res<SimTime>,
+    mut q: Query<(&Mass, &Force, &PreviousForce, &mut Velocity)>,
+) {
     let h = time.dt;
-    for (m, f, mut v) in &mut q {
-        half_kick(&mut v.0, f.0 * m.inv_mass, h);
+    for (m, f, prev, mut v) in &mut q {
+        v.0 += 0.5 * h * (f.0 - prev.force) * m.inv_mass;
     }
 }
 
-/// Verlet first half-kick of the spin.
-pub fn verlet_spin_first(time: Res<SimTime>, mut q: Query<(&Mass, &Torque, &mut AngularVelocity)>) {
+/// Verlet first half of the spin (predicted ω, as for the velocity).
+pub fn verlet_spin_first(
+    time: Res<SimTime>,
+    mut q: Query<(&Mass, &Torque, &mut PreviousForce, &mut AngularVelocity)>,
+) {
     let h = time.dt;
-    for (m, t, mut w) in &mut q {
-        half_kick(&mut w.0, t.0 * m.inv_inertia, h);
+    for (m, t, mut prev, mut w) in &mut q {
+        w.0 += h * t.0 * m.inv_inertia;
+        prev.torque = t.0;
     }
 }
 
-/// Verlet second half-kick of the spin.
+/// Verlet second half of the spin.
 pub fn verlet_spin_second(
     time: Res<SimTime>,
-    mut q: Query<(&Mass, &Torque, &mut AngularVelocity)>,
+    mut q: Query<(&Mass, &Torque, &PreviousForce, &mut AngularVelocity)>,
 ) {
     let h = time.dt;
-    for (m, t, mut w) in &mut q {
-        half_kick(&mut w.0, t.0 * m.inv_inertia, h);
+    for (m, t, prev, mut w) in &mut q {
+        w.0 += 0.5 * h * (t.0 - prev.torque) * m.inv_inertia;
     }
 }
 

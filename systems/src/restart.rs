@@ -235,6 +235,7 @@ pub fn restore(world: &mut World, file: &RestartFile, keep_dt: Option<f64>) -> R
             AngularVelocity(p.w),
             Force(p.f),
             Torque(p.t),
+            PreviousForce::default(),
             MaterialId(mat),
             Group(p.group),
             Slot(u32::MAX),

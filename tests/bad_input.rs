@@ -1,0 +1,169 @@
+//! Bad input gets a clear error naming the file, the field and the fix — never a panic.
+
+use std::path::Path;
+use std::process::Command;
+
+const GOOD: &str = include_str!("../scenarios/fill_quick.ron");
+
+fn write(dir: &Path, name: &str, text: &str) -> std::path::PathBuf {
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+/// Runs `powdersim check` on `text` and returns (exit code, stderr + stdout).
+fn check(text: &str) -> (i32, String) {
+    let dir = tempfile::tempdir().unwrap();
+    let p = write(dir.path(), "bad.ron", text);
+    let out = Command::new(env!("CARGO_BIN_EXE_powdersim"))
+        .arg("check")
+        .arg(&p)
+        .output()
+        .unwrap();
+    let msg = format!(
+        "{}{}",
+        String::from_utf8_lossy(&out.stderr),
+        String::from_utf8_lossy(&out.stdout)
+    );
+    assert!(!msg.contains("panicked"), "panic: {msg}");
+    (out.status.code().unwrap_or(-1), msg)
+}
+
+#[test]
+fn the_good_scenario_checks() {
+    let (code, msg) = check(GOOD);
+    assert_eq!(code, 0, "{msg}");
+}
+
+#[test]
+fn malformed_ron_names_line_and_column() {
+    let (code, msg) = check(&GOOD.replace("count: 1500,", "count: 1500,,"));
+    assert_ne!(code, 0);
+    let line = GOOD
+        .lines()
+        .position(|l| l.contains("count: 1500,"))
+        .unwrap()
+        + 1;
+    assert!(
+        msg.contains(&format!("bad.ron:{line}:")),
+        "expected line {line}: {msg}"
+    );
+}
+
+#[test]
+fn unknown_material_is_named() {
+    let (code, msg) = check(&GOOD.replace("material: \"powder\",", "material: \"powdr\","));
+    assert_ne!(code, 0);
+    assert!(
+        msg.contains("particles.Fill.material")
+            && msg.contains("powdr")
+            && msg.contains("defined: cylinder, powder"),
+        "{msg}"
+    );
+}
+
+#[test]
+fn negative_radius_is_named() {
+    let (code, msg) = check(&GOOD.replace("Uniform(min: 0.7e-3", "Uniform(min: -0.7e-3"));
+    assert_ne!(code, 0);
+    assert!(
+        msg.contains("particles.Fill.radius") && msg.contains("0 < min"),
+        "{msg}"
+    );
+}
+
+#[test]
+fn restitution_out_of_range_is_named() {
+    let (code, msg) = check(&GOOD.replacen("restitution: 0.3", "restitution: 1.5", 1));
+    assert_ne!(code, 0);
+    assert!(
+        msg.contains("materials.powder.restitution") && msg.contains("(0, 1]"),
+        "{msg}"
+    );
+}
+
+#[test]
+fn non_positive_dt_is_named() {
+    let (code, msg) = check(&GOOD.replace("dt: Fixed(2e-6)", "dt: Fixed(0.0)"));
+    assert_ne!(code, 0);
+    assert!(
+        msg.contains("time.dt") && msg.contains("must be > 0"),
+        "{msg}"
+    );
+}
+
+#[test]
+fn overfull_fill_says_how_to_fix_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = write(
+        dir.path(),
+        "full.ron",
+        &GOOD.replace("count: 1500", "count: 150000"),
+    );
+    let out = Command::new(env!("CARGO_BIN_EXE_powdersim"))
+        .args(["run", "--quiet", "--out"])
+        .arg(dir.path().join("out"))
+        .arg(&p)
+        .output()
+        .unwrap();
+    let msg = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success());
+    assert!(
+        msg.contains("full.ron") && msg.contains("150000 were requested") && msg.contains("taller"),
+        "{msg}"
+    );
+}
+
+#[test]
+fn missing_restart_file_is_named() {
+    let text = GOOD.replace(
+        &GOOD[GOOD.find("particles: Fill(").unwrap()..GOOD.find("    output:").unwrap()],
+        "particles: Restart(\"no/such/file.json\"),\n",
+    );
+    let (code, msg) = check(&text);
+    assert_ne!(code, 0);
+    assert!(
+        msg.contains("no/such/file.json") && msg.contains("cannot read the restart file"),
+        "{msg}"
+    );
+}
+
+#[test]
+fn nan_in_a_restart_file_is_named() {
+    let dir = tempfile::tempdir().unwrap();
+    let r = write(
+        dir.path(),
+        "r.json",
+        r#"{"format":"powdersim-restart","version":1,"scenario":"x","time":{"t":0,"dt":1e-6,"step":0},
+        "counters":{"particles_lost":0,"neighbour_builds":0,"max_overlap_ratio":0,"step_max_overlap_ratio":0},
+        "steps_since_build":0,"particles":[{"id":7,"x":[0,0,null],"v":[0,0,0],"w":[0,0,0],"f":[0,0,0],"t":[0,0,0],
+        "r":1e-3,"m":1e-5,"material":"powder","group":0,"x_build":[0,0,0]}],"pairs":[],"wall_contacts":[]}"#,
+    );
+    let text = GOOD.replace(
+        &GOOD[GOOD.find("particles: Fill(").unwrap()..GOOD.find("    output:").unwrap()],
+        &format!("particles: Restart({:?}),\n", r.display().to_string()),
+    );
+    let (code, msg) = check(&text);
+    assert_ne!(code, 0);
+    assert!(msg.contains("r.json") && msg.contains("NaN"), "{msg}");
+}
+
+#[test]
+fn bad_set_override_names_the_path() {
+    let out = Command::new(env!("CARGO_BIN_EXE_powdersim"))
+        .args([
+            "check",
+            "scenarios/fill_quick.ron",
+            "--set",
+            "materials.powdr.mu=0.05",
+        ])
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .unwrap();
+    let msg = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success());
+    assert!(
+        msg.contains("no field `powdr` under `materials`") && msg.contains("powder"),
+        "{msg}"
+    );
+}

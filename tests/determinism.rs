@@ -1,0 +1,112 @@
+//! Reproducibility: a restarted run continues bit for bit, and 1 and 2 threads give the
+//! same bits (the contact results are gathered in a fixed order, independent of the
+//! thread count).
+
+mod common;
+use common::*;
+use powdersim::scenario::DtSpec;
+use powdersim::systems::resources::Integrator;
+use powdersim::systems::restart;
+use powdersim::systems::walls::analytic::AnalyticShape;
+use powdersim::systems::Vec3;
+
+/// 300 particles dropped into a cylinder (with walls, friction and spin).
+fn bed(integrator: Integrator) -> powdersim::scenario::Scenario {
+    let m = material(2500.0, 1e5, 0.3, 0.5);
+    let mut ps = Vec::new();
+    for i in 0..300u64 {
+        let (a, b, c) = ((i % 7) as f64, ((i / 7) % 7) as f64, (i / 49) as f64);
+        let r = 0.7e-3 + 0.2e-3 * ((i * 37 % 11) as f64 / 10.0);
+        ps.push(particle(
+            Vec3::new(
+                -5.4e-3 + 1.8e-3 * a,
+                -5.4e-3 + 1.8e-3 * b,
+                1e-3 + 1.85e-3 * c,
+            ),
+            Vec3::new(0.0, 0.0, -0.1),
+            r,
+        ));
+    }
+    let mut s = scenario(
+        m.clone(),
+        m,
+        ps,
+        vec![plane(Vec3::ZERO, Vec3::Z)],
+        Some(Vec3::new(0.0, 0.0, -9.81)),
+        integrator,
+        DtSpec::Fixed(2e-6),
+    );
+    s.walls.push(powdersim::scenario::WallSpec {
+        name: "vessel".into(),
+        material: "w".into(),
+        shape: AnalyticShape::CylinderInside {
+            base: Vec3::ZERO,
+            axis: Vec3::Z,
+            radius: 0.0125,
+            height: 0.05,
+        },
+        velocity: None,
+    });
+    s
+}
+
+fn run_steps(
+    s: powdersim::scenario::Scenario,
+    n: usize,
+    threads: usize,
+) -> Vec<(u64, Vec3, Vec3, Vec3)> {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap();
+    pool.install(|| {
+        let mut sim = simulation(s);
+        for _ in 0..n {
+            sim.step();
+        }
+        states(&mut sim)
+    })
+}
+
+#[test]
+fn one_and_two_threads_give_identical_bits() {
+    for integ in [Integrator::Gfx, Integrator::Verlet] {
+        let a = run_steps(bed(integ), 3000, 1);
+        let b = run_steps(bed(integ), 3000, 2);
+        assert_eq!(a, b, "{integ:?}");
+    }
+}
+
+#[test]
+fn restart_continues_bit_identically() {
+    for integ in [Integrator::Gfx, Integrator::Verlet] {
+        let n = 4000;
+        let straight = run_steps(bed(integ), 2 * n, 2);
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("r.json");
+        {
+            let mut sim = simulation(bed(integ));
+            for _ in 0..n {
+                sim.step();
+            }
+            sim.write_restart(&path).unwrap();
+        }
+        let file: restart::RestartFile =
+            serde_json::from_slice(&std::fs::read(&path).unwrap()).unwrap();
+        assert!(
+            !file.pairs.is_empty() && !file.wall_contacts.is_empty(),
+            "the test must carry contact history"
+        );
+        let mut s = bed(integ);
+        s.particles = powdersim::scenario::ParticleSource::Restart(path.display().to_string());
+        let mut sim = powdersim::run::Simulation::new(powdersim::scenario::LoadedScenario {
+            scenario: s,
+            path: dir.path().join("s.ron"),
+        })
+        .unwrap();
+        for _ in 0..n {
+            sim.step();
+        }
+        assert_eq!(states(&mut sim), straight, "{integ:?}");
+    }
+}
