@@ -187,7 +187,7 @@ impl Simulation {
                 ended_by = "interrupted".into();
                 break;
             }
-            if step % check_every == 0 {
+            if step.is_multiple_of(check_every) {
                 ke = self.mean_kinetic_energy();
                 bar.set_position(step);
                 bar.set_message(format!("mean KE {ke:.2e} J"));
@@ -318,7 +318,7 @@ pub fn run(loaded: LoadedScenario, opts: &RunOptions) -> anyhow::Result<Summary>
         sim.step();
         steps += 1;
         particle_steps += n_now as f64;
-        if steps % 256 == 0 {
+        if steps.is_multiple_of(256) {
             n_now = sim.particle_count();
             bar.set_position(steps);
             let t = sim.world().resource::<SimTime>().t;
@@ -333,7 +333,7 @@ pub fn run(loaded: LoadedScenario, opts: &RunOptions) -> anyhow::Result<Summary>
             status = "interrupted".into();
             break;
         }
-        if restart_every.is_some_and(|k| steps % k == 0) {
+        if restart_every.is_some_and(|k| steps.is_multiple_of(k)) {
             sim.write_restart(&restart_path)?;
         }
     }

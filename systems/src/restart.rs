@@ -118,7 +118,7 @@ impl RestartFile {
                     p.id
                 ));
             }
-            if !(p.r > 0.0 && p.r.is_finite()) || !(p.m > 0.0 && p.m.is_finite()) {
+            if !(p.r > 0.0 && p.r.is_finite() && p.m > 0.0 && p.m.is_finite()) {
                 return Some(format!(
                     "particle {} has radius {} and mass {}: both must be > 0",
                     p.id, p.r, p.m

@@ -11,6 +11,7 @@ use crate::walls::{BodyLoad, WallBody, WallStore};
 use bevy_ecs::prelude::*;
 
 /// LSD particle–particle and particle–wall contacts (thesis eq. 1.13–1.18, 1.21).
+#[allow(clippy::too_many_arguments)]
 pub fn lsd_contacts(
     store: Res<ParticleStore>,
     mut lists: ResMut<ContactLists>,
