@@ -5,7 +5,9 @@
 pub mod app;
 pub mod bench;
 pub mod check;
+pub mod gfx_import;
 pub mod io;
+pub mod mesh_cmd;
 pub mod run;
 pub mod scenario;
 

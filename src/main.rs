@@ -66,6 +66,19 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Convert GFX Material.in (and Control.in) into a scenario, printed as RON on stdout.
+    ImportGfx {
+        /// GFX Material.in.
+        material: PathBuf,
+        /// GFX Control.in (default: the thesis's appendix A.1 values).
+        control: Option<PathBuf>,
+    },
+    /// Write a procedural tester mesh as STL (in mm) to view it or replace it by a CAD file.
+    Mesh {
+        /// Which mesh (lengths in mm).
+        #[command(subcommand)]
+        kind: powdersim::mesh_cmd::MeshCommand,
+    },
 }
 
 /// Runs `f` on a worker of a rayon pool of `threads` threads (default: all cores), so the
@@ -208,6 +221,21 @@ fn real_main(cli: Cli) -> anyhow::Result<ExitCode> {
                     println!("  {stage:<16} {:6.1} %", 100.0 * secs / r.wall_seconds);
                 }
             }
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::ImportGfx { material, control } => {
+            let imp = powdersim::gfx_import::import_files(&material, control.as_deref())?;
+            for u in &imp.unsupported {
+                eprintln!("warning: unsupported: {u}");
+            }
+            for w in &imp.warnings {
+                eprintln!("warning: {w}");
+            }
+            print!("{}", imp.to_ron());
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Mesh { kind } => {
+            println!("{}", powdersim::mesh_cmd::run(&kind)?);
             Ok(ExitCode::SUCCESS)
         }
     }
