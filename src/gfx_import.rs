@@ -152,7 +152,7 @@ pub fn import(
         }
         n => {
             if n < 0 {
-                notes.push(format!("neighbour.rebuild: GFX's {n} means `calculate` (starting from {}); powdersim rebuilds every {} steps (use Displacement for the exact, never-missing rule)", -n, -n));
+                notes.push(format!("neighbour.rebuild: GFX's {n} means `calculate`; powdersim rebuilds every {} steps (use Displacement for the exact, never-missing rule)", -n));
             }
             RebuildRule::Every(n.unsigned_abs().min(u32::MAX as u64) as u32)
         }
@@ -164,11 +164,7 @@ pub fn import(
         ));
     }
     let scenario = Scenario {
-        name: Path::new(material_name)
-            .parent()
-            .and_then(|p| p.file_name())
-            .map(|s| format!("gfx-{}", s.to_string_lossy()))
-            .unwrap_or_else(|| "gfx-import".into()),
+        name: "gfx-import".into(),
         description: format!("Imported from GFX {material_name} and {cname}."),
         seed: 0,
         materials: m

@@ -148,7 +148,9 @@ pub fn build(cmd: &MeshCommand) -> anyhow::Result<(TriangleMesh, &MeshOut)> {
                 axial_segments: axial_segments.unwrap_or(d.axial_segments),
                 around_segments: around_segments.unwrap_or(d.around_segments),
             };
-            let mesh = ft4_blade(&p).map_err(|e| anyhow::anyhow!("mesh ft4-blade: {e}"))?;
+            let mesh = ft4_blade(&p).map_err(|e| {
+                anyhow::anyhow!("mesh ft4-blade (lengths here in m; the options take mm): {e}")
+            })?;
             Ok((mesh, out))
         }
         MeshCommand::Ft4Vessel {
@@ -163,7 +165,9 @@ pub fn build(cmd: &MeshCommand) -> anyhow::Result<(TriangleMesh, &MeshOut)> {
                 height: m(*height, d.height),
                 segments: segments.unwrap_or(d.segments),
             };
-            let mesh = ft4_vessel(&p).map_err(|e| anyhow::anyhow!("mesh ft4-vessel: {e}"))?;
+            let mesh = ft4_vessel(&p).map_err(|e| {
+                anyhow::anyhow!("mesh ft4-vessel (lengths here in m; the options take mm): {e}")
+            })?;
             Ok((mesh, out))
         }
     }

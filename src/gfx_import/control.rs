@@ -70,19 +70,20 @@ pub struct ControlFile {
     pub warnings: Vec<String>,
 }
 
-/// The switches of section 2.1 after the contact model, in file order: (name, plugin or
-/// reason when it is on).
+/// The switches of section 2.1 after the contact model, in file order: (name, the plugin
+/// that will take it or why it is unsupported). Rolling friction and cohesion are always
+/// reported; the others only when on.
 const SWITCHES: [(&str, &str); 10] = [
     ("2D computation", "unsupported (powdersim is 3D only)"),
     ("particle clustering", "unsupported (no clustering plugin)"),
     ("particle spin", ""),
     (
         "rolling friction",
-        "not applied yet: the rolling-resistance plugin (DESIGN.md §5, eq. 1.22–1.23) will take it; materials keep mu_r",
+        "not applied yet: the rolling-resistance plugin (DESIGN.md §5, eq. 1.22–1.23) will take it; materials keep mu_r (set mu_r = 0 if the switch is F)",
     ),
     (
         "cohesive forces",
-        "not applied yet: the cohesion plugin (DESIGN.md §5, eq. 1.19–1.20) will take it; materials keep kc_n, sigma_c0, sigma_c1, muc_r",
+        "not applied yet: the cohesion plugin (DESIGN.md §5, eq. 1.19–1.20) will take it; materials keep kc_n, sigma_c0, sigma_c1, muc_r, so with the switch F keep that plugin off (or set kc_n = 0)",
     ),
     ("particle bonding", "unsupported (no bond plugin)"),
     ("fluid damping", "unsupported (no fluid plugin)"),
@@ -118,6 +119,10 @@ pub fn parse_control_in(text: &str, file: &str) -> Result<ControlFile, GfxError>
                     l,
                     "particle interaction disabled (F) is not supported; set it to T".into(),
                 ))
+            }
+            "rolling friction" | "cohesive forces" => {
+                let v = if on { "T" } else { "F" };
+                unsupported.push(format!("{file}:{l}: {name} enabled = {v}: {note}"))
             }
             _ if on && !note.is_empty() => {
                 unsupported.push(format!("{file}:{l}: {name} enabled = T: {note}"))
