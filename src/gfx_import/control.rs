@@ -34,6 +34,8 @@ pub struct ControlFile {
     pub box_limits: [[f64; 2]; 3],
     /// Particle initialization: 1 = read, 2 = create, 3 = read + create.
     pub particle_init: i64,
+    /// Line of the particle initialization.
+    pub particle_init_line: usize,
     /// Velocity of created particles, m/s.
     pub created_velocity: [f64; 3],
     /// Colour index of created particles.
@@ -161,7 +163,8 @@ pub fn parse_control_in(text: &str, file: &str) -> Result<ControlFile, GfxError>
     if per.iter().any(|&p| p != 0) {
         unsupported.push(format!("{file}:{l}: periodic boundaries: unsupported"));
     }
-    let (_, particle_init) = r.int("the particle initialization (1 read, 2 create, 3 both)")?;
+    let (particle_init_line, particle_init) =
+        r.int("the particle initialization (1 read, 2 create, 3 both)")?;
     let (_, v) = r.nums("the (x,y,z) created particle velocity", 3)?;
     let created_velocity = arr3(&v);
     let (l, w) = r.nums("the (x,y,z) created particle spin", 3)?;
@@ -251,6 +254,7 @@ pub fn parse_control_in(text: &str, file: &str) -> Result<ControlFile, GfxError>
         box_source,
         box_limits,
         particle_init,
+        particle_init_line,
         created_velocity,
         created_colour,
         max_particles,
