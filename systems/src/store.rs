@@ -50,18 +50,6 @@ impl ParticleStore {
     pub fn max_radius(&self) -> f64 {
         self.radius.iter().copied().fold(0.0, f64::max)
     }
-
-    /// Largest displacement since the last neighbour-list build, m.
-    pub fn max_displacement_since_build(&self) -> f64 {
-        use rayon::prelude::*;
-        self.pos
-            .par_iter()
-            .zip(self.pos_at_build.par_iter())
-            .with_min_len(1024)
-            .map(|(p, q)| (*p - *q).length_squared())
-            .reduce(|| 0.0, f64::max)
-            .sqrt()
-    }
 }
 
 /// A slice that parallel tasks write at disjoint indices.
