@@ -6,6 +6,12 @@
 //! force `kn δn + Cn vn` may turn (slightly) attractive near the end — exactly the
 //! linear damped oscillator that eq. 1.14–1.16 solve. The crossing times are found by
 //! linear interpolation of the gap between steps.
+//!
+//! Contact-onset phase: the damped force jumps from 0 to `Cn vn` at first touch, so a
+//! single impact carries an O(dt) error that depends on where in a step the touch falls
+//! (measured: ±1.7 % on the ε = 0.3 sphere–plane restitution at t_col/50). Each case is
+//! therefore run from 8 start heights spread over one step of travel; the mean is held
+//! to the tolerance and the spread is printed.
 
 mod common;
 use common::*;
@@ -22,18 +28,27 @@ fn mass(r: f64) -> f64 {
     RHO * 4.0 / 3.0 * std::f64::consts::PI * r.powi(3)
 }
 
-/// Runs an impact and returns (restitution, contact duration) from the normal velocity
-/// and the gap, for particle 0 approaching along −z at `v` (against particle 1 or a plane).
-fn impact(e: f64, integrator: Integrator, with_plane: bool) -> (f64, f64, f64) {
-    impact_k(e, integrator, with_plane, 50.0)
-}
+/// Onset phases sampled per case.
+const PHASES: usize = 8;
 
-fn impact_k(e: f64, integrator: Integrator, with_plane: bool, k: f64) -> (f64, f64, f64) {
+/// Runs an impact and returns (restitution, contact duration, analytic t_col), for
+/// particle 0 approaching along −z at `v` (against particle 1 or a plane), started
+/// `phase` (0..1) of one step's travel further away.
+fn impact_k(
+    e: f64,
+    integrator: Integrator,
+    with_plane: bool,
+    k: f64,
+    phase: f64,
+) -> (f64, f64, f64) {
     let v = 0.1;
+    // the step the scenario will derive: the shortest collision is particle–particle
+    let dt_expected = collision_time(e, 0.5 * mass(R), KN) / k;
+    let z0 = 1.05 * R + phase * v * dt_expected;
     let (particles, walls, m_red) = if with_plane {
         (
             vec![particle(
-                Vec3::new(0.0, 0.0, R * 1.05),
+                Vec3::new(0.0, 0.0, z0),
                 Vec3::new(0.0, 0.0, -v),
                 R,
             )],
@@ -43,11 +58,7 @@ fn impact_k(e: f64, integrator: Integrator, with_plane: bool, k: f64) -> (f64, f
     } else {
         (
             vec![
-                particle(
-                    Vec3::new(0.0, 0.0, 1.05 * R),
-                    Vec3::new(0.0, 0.0, -0.5 * v),
-                    R,
-                ),
+                particle(Vec3::new(0.0, 0.0, z0), Vec3::new(0.0, 0.0, -0.5 * v), R),
                 particle(
                     Vec3::new(0.0, 0.0, -1.05 * R),
                     Vec3::new(0.0, 0.0, 0.5 * v),
@@ -70,6 +81,7 @@ fn impact_k(e: f64, integrator: Integrator, with_plane: bool, k: f64) -> (f64, f
     );
     let mut sim = simulation(s);
     let dt = dt(&sim);
+    assert!((dt - dt_expected).abs() < 1e-12 * dt);
     let gap = |st: &[(u64, Vec3, Vec3, Vec3)]| {
         if with_plane {
             st[0].1.z - R
@@ -112,25 +124,36 @@ fn impact_k(e: f64, integrator: Integrator, with_plane: bool, k: f64) -> (f64, f
     )
 }
 
+/// Mean and spread of restitution and duration errors over the onset phases.
+fn phase_averaged(e: f64, integ: Integrator, with_plane: bool, k: f64) -> (f64, f64, f64, f64) {
+    let (mut se, mut st, mut lo, mut hi) = (0.0, 0.0, f64::INFINITY, f64::NEG_INFINITY);
+    for p in 0..PHASES {
+        let (got_e, dur, t_col) = impact_k(e, integ, with_plane, k, p as f64 / PHASES as f64);
+        let err = (got_e - e) / e;
+        se += err;
+        st += (dur - t_col) / t_col;
+        lo = lo.min(err);
+        hi = hi.max(err);
+    }
+    (se / PHASES as f64, st / PHASES as f64, lo, hi)
+}
+
 #[test]
 fn binary_and_wall_collisions_match_eq_1_14_to_1_16() {
     let mut failures = Vec::new();
     for with_plane in [false, true] {
         for e in [0.05, 0.3, 0.9] {
             for integ in [Integrator::Verlet, Integrator::Gfx] {
-                let (got_e, dur, t_col) = impact(e, integ, with_plane);
-                let (err_e, err_t) = ((got_e - e) / e, (dur - t_col) / t_col);
+                let (err_e, err_t, lo, hi) = phase_averaged(e, integ, with_plane, 50.0);
                 println!(
-                    "{} ε={e} {integ:?}: restitution {got_e:.5} ({:+.3} %), duration {dur:.4e} s vs {t_col:.4e} ({:+.3} %)",
+                    "{} ε={e} {integ:?} at t_col/50: restitution {:+.3} % (single impacts {:+.2} … {:+.2} %), duration {:+.3} %",
                     if with_plane { "sphere–plane" } else { "binary" },
                     100.0 * err_e,
+                    100.0 * lo,
+                    100.0 * hi,
                     100.0 * err_t
                 );
-                // Known gap (issue 2 note): the sphere–plane restitution under Verlet converges
-                // non-monotonically (−1.1 % at ε = 0.3, −2.0 % at ε = 0.05 for t_col/50);
-                // it is held to 2.5 % until that is understood, everything else to 1 %.
-                let tol_e = if with_plane && e < 0.5 { 0.025 } else { 0.01 };
-                if integ == Integrator::Verlet && (err_e.abs() >= tol_e || err_t.abs() >= 0.01) {
+                if integ == Integrator::Verlet && (err_e.abs() >= 0.01 || err_t.abs() >= 0.01) {
                     failures.push(format!(
                         "plane={with_plane} ε={e}: restitution {err_e:+.4}, duration {err_t:+.4}"
                     ));
@@ -284,17 +307,3 @@ fn momentum_is_conserved_in_particle_collisions() {
 }
 
 use powdersim::run::Simulation;
-
-#[test]
-#[ignore]
-fn plane_convergence_probe() {
-    for k in [25.0, 50.0, 100.0, 200.0] {
-        let (e, d, t) = impact_k(0.3, Integrator::Verlet, true, k);
-        let (eb, db, tb) = impact_k(0.3, Integrator::Verlet, false, k);
-        println!(
-            "k={k}: plane e={e:.5} dur err {:+.4}; binary e={eb:.5} dur err {:+.4}",
-            d / t - 1.0,
-            db / tb - 1.0
-        );
-    }
-}
