@@ -2,11 +2,10 @@
 
 use bevy_app::{App, Plugin};
 use bevy_ecs::prelude::*;
-use powdersim_systems::checks::{check_finite, Halt};
+use powdersim_systems::checks::Halt;
 use powdersim_systems::contact::system::{
     gather_contact_forces, write_back_body_loads, write_back_forces,
 };
-use powdersim_systems::forces::clear_forces;
 use powdersim_systems::material::{compile_materials, PairTable};
 use powdersim_systems::neighbour::system::{
     refresh_store_and_lists, refresh_wall_store, reset_wall_motion, ContactLists,
@@ -24,7 +23,8 @@ use powdersim_systems::walls::WallStore;
 pub struct EnabledPlugins(pub Vec<String>);
 
 /// The engine core: the `Step` schedule with its sets, time, the dense store, the
-/// neighbour lists, force clearing, the gather of contact results and the NaN guard.
+/// neighbour lists (whose refresh also clears forces and guards against NaN) and the
+/// gather of contact results.
 #[derive(Clone, Debug)]
 pub struct CorePlugin {
     /// Time step, s.
@@ -69,7 +69,6 @@ impl Plugin for CorePlugin {
                 )
                     .chain()
                     .in_set(StepSet::Neighbours),
-                clear_forces.in_set(StepSet::ExternalForces),
                 (
                     gather_contact_forces,
                     write_back_forces,
@@ -77,7 +76,6 @@ impl Plugin for CorePlugin {
                 )
                     .chain()
                     .in_set(ContactStage::Gather),
-                check_finite.in_set(StepSet::Checks),
             ),
         );
     }

@@ -2,16 +2,16 @@
 
 use bevy_app::{App, Plugin};
 use bevy_ecs::prelude::*;
-use powdersim_systems::checks::{check_finite, remove_escaped_particles};
+use powdersim_systems::checks::remove_escaped_particles;
 use powdersim_systems::contact::system::lsd_contacts;
-use powdersim_systems::forces::{add_gravity, clear_forces};
+use powdersim_systems::forces::add_gravity;
 use powdersim_systems::integrate::*;
 use powdersim_systems::resources::{Gravity, Integrator, PhysicsSettings};
 use powdersim_systems::sets::{ContactStage, Step, StepSet};
 use powdersim_systems::stats::{sample_log, LogSeries};
 use powdersim_systems::Vec3;
 
-/// Gravity: adds m g to every particle after the forces are cleared.
+/// Gravity: adds m g to every particle (forces were cleared in the store refresh).
 #[derive(Clone, Debug)]
 pub struct GravityPlugin {
     /// Acceleration, m/s².
@@ -24,9 +24,7 @@ impl Plugin for GravityPlugin {
         app.insert_resource(Gravity(self.g));
         app.add_systems(
             Step,
-            add_gravity
-                .after(clear_forces)
-                .in_set(StepSet::ExternalForces),
+            add_gravity.in_set(StepSet::ExternalForces),
         );
     }
 }
@@ -127,9 +125,7 @@ impl Plugin for DomainPlugin {
         crate::register_plugin_name(app, "domain");
         app.add_systems(
             Step,
-            remove_escaped_particles
-                .after(check_finite)
-                .in_set(StepSet::Checks),
+            remove_escaped_particles.in_set(StepSet::Checks),
         );
     }
 }

@@ -69,8 +69,10 @@ pub fn rotate_spring_into_plane(spring: Vec3, n: Vec3) -> Vec3 {
         return spring;
     }
     let sn = spring.dot(n);
-    if sn == 0.0 {
-        return spring;
+    // Below this the length change of the projection, (sn²/len²)/2, is round-off
+    // (< 5e-13 relative): a resting contact skips the sqrt and the division.
+    if sn * sn <= 1e-12 * len2 {
+        return spring - sn * n;
     }
     let projected = spring - sn * n;
     let plen2 = projected.length_squared();

@@ -42,8 +42,7 @@ pub fn pair_pass(
     let touching = DisjointSlice::new(&mut list.touching);
     let damping = &list.damping;
     let force = DisjointSlice::new(&mut list.force);
-    let torque_i = DisjointSlice::new(&mut list.torque_i);
-    let torque_j = DisjointSlice::new(&mut list.torque_j);
+    let moment = DisjointSlice::new(&mut list.moment);
     let normal_force = DisjointSlice::new(&mut list.normal_force);
     let tasks = rows.div_ceil(ROWS_PER_TASK);
     (0..tasks)
@@ -69,9 +68,9 @@ pub fn pair_pass(
                                 touching.write(k, false);
                                 spring.write(k, Vec3::ZERO);
                             }
+                            // zeros keep the gather branch-free
                             force.write(k, Vec3::ZERO);
-                            torque_i.write(k, Vec3::ZERO);
-                            torque_j.write(k, Vec3::ZERO);
+                            moment.write(k, Vec3::ZERO);
                             normal_force.write(k, 0.0);
                             continue;
                         }
@@ -99,8 +98,7 @@ pub fn pair_pass(
                         let ft = tangential_force(s, n, vt, opt.spring_dt, &law, fn_mag);
                         touching.write(k, true);
                         force.write(k, ft - fn_mag * n);
-                        torque_i.write(k, contact_torque(ri, n, ft));
-                        torque_j.write(k, contact_torque(rj, n, ft));
+                        moment.write(k, n.cross(ft));
                         normal_force.write(k, fn_mag.abs());
                     }
                 }
@@ -177,48 +175,51 @@ pub fn wall_pass(
         .reduce(|| 0.0, f64::max)
 }
 
-/// Sums the per-contact results into `store.force`, `store.torque` and
-/// `store.normal_force` in a fixed order (row pairs, then column pairs, then walls), so
-/// the result is the same for any number of threads.
+/// Sums the per-contact results (zero for pairs not touching) into `store.force`,
+/// `store.torque` and `store.normal_force` in a fixed order (row pairs, then column
+/// pairs, then walls), so the result is the same for any number of threads.
 pub fn gather(store: &mut ParticleStore, pairs: &PairList, walls: &WallList) {
-    let ParticleStore {
-        force,
-        torque,
-        normal_force,
-        ..
-    } = store;
+    let ParticleStore { force, torque, normal_force, radius, .. } = store;
+    let radius = &*radius;
     let has_pairs = pairs.rows() == force.len();
     let has_walls = walls.row_start.len() == force.len() + 1;
-    (force, torque, normal_force)
-        .into_par_iter()
-        .enumerate()
-        .with_min_len(512)
-        .for_each(|(i, (f, t, nf))| {
-            let (mut fs, mut ts, mut ns) = (Vec3::ZERO, Vec3::ZERO, 0.0);
-            if has_pairs {
+    let couples = pairs.couple.len() == pairs.len();
+    (force, torque, normal_force).into_par_iter().enumerate().with_min_len(512).for_each(|(i, (f, t, nf))| {
+        let (mut fs, mut ts, mut ns) = (Vec3::ZERO, Vec3::ZERO, 0.0);
+        if has_pairs {
+            let (mut moments, mut cs) = (Vec3::ZERO, Vec3::ZERO);
+            for k in pairs.row(i) {
+                fs += pairs.force[k];
+                moments += pairs.moment[k];
+                ns += pairs.normal_force[k];
+            }
+            for q in pairs.col_start[i] as usize..pairs.col_start[i + 1] as usize {
+                let k = pairs.col_pair[q] as usize;
+                fs -= pairs.force[k];
+                moments += pairs.moment[k];
+                ns += pairs.normal_force[k];
+            }
+            if couples {
                 for k in pairs.row(i) {
-                    fs += pairs.force[k];
-                    ts += pairs.torque_i[k];
-                    ns += pairs.normal_force[k];
+                    cs += pairs.couple[k];
                 }
                 for q in pairs.col_start[i] as usize..pairs.col_start[i + 1] as usize {
-                    let k = pairs.col_pair[q] as usize;
-                    fs -= pairs.force[k];
-                    ts += pairs.torque_j[k];
-                    ns += pairs.normal_force[k];
+                    cs -= pairs.couple[pairs.col_pair[q] as usize];
                 }
             }
-            if has_walls {
-                for k in walls.row(i) {
-                    fs += walls.force[k];
-                    ts += walls.torque[k] + walls.couple[k];
-                    ns += walls.normal_force[k];
-                }
+            ts += radius[i] * moments + cs;
+        }
+        if has_walls {
+            for k in walls.row(i) {
+                fs += walls.force[k];
+                ts += walls.torque[k] + walls.couple[k];
+                ns += walls.normal_force[k];
             }
-            *f = fs;
-            *t = ts;
-            *nf = ns;
-        });
+        }
+        *f = fs;
+        *t = ts;
+        *nf = ns;
+    });
 }
 
 /// Sums the reactions of every wall entry into each body's load (sequential, fixed order).

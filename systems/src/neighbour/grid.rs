@@ -23,11 +23,11 @@ impl CellGrid {
     /// memory).
     pub fn covering(points: &[Vec3], min_cell: f64) -> CellGrid {
         let (mut lo, mut hi) = (Vec3::splat(f64::INFINITY), Vec3::splat(f64::NEG_INFINITY));
-        for p in points {
+        for p in points.iter().filter(|p| p.is_finite()) {
             lo = lo.min(*p);
             hi = hi.max(*p);
         }
-        if points.is_empty() {
+        if !(lo.is_finite() && hi.is_finite()) {
             lo = Vec3::ZERO;
             hi = Vec3::ZERO;
         }

@@ -22,13 +22,15 @@ pub struct PairList {
     pub touching: Vec<bool>,
     /// Normal damping Cn = 2γ sqrt(m_red kn) of each pair, N·s/m (computed at build).
     pub damping: Vec<f64>,
-    /// Force on i of the step, N (j gets −force).
+    /// Force on i of the step, N (j gets −force; zero when not touching).
     pub force: Vec<Vec3>,
-    /// Torque on i of the step, N·m.
-    pub torque_i: Vec<Vec3>,
-    /// Torque on j of the step, N·m.
-    pub torque_j: Vec<Vec3>,
-    /// Normal force magnitude of the step, N (0 when not touching).
+    /// `n × Ft` of the step, N: the tangential-force torque is `Ri n × Ft` on i and
+    /// `Rj n × Ft` on j (eq. 1.21), so the gather multiplies by each radius.
+    pub moment: Vec<Vec3>,
+    /// Pure couples on i (j gets the opposite), N·m, e.g. rolling resistance. Empty
+    /// unless a plugin that produces couples allocates it (see [`PairList::enable_couples`]).
+    pub couple: Vec<Vec3>,
+    /// Normal force magnitude of the step, N (zero when not touching).
     pub normal_force: Vec<f64>,
     /// Transpose: column `j` lists the pair indices where j is the partner.
     pub col_start: Vec<u32>,
@@ -100,14 +102,20 @@ impl PairList {
             touching: vec![false; m],
             damping: vec![0.0; m],
             force: vec![Vec3::ZERO; m],
-            torque_i: vec![Vec3::ZERO; m],
-            torque_j: vec![Vec3::ZERO; m],
+            moment: vec![Vec3::ZERO; m],
+            couple: Vec::new(),
             normal_force: vec![0.0; m],
             col_start: Vec::new(),
             col_pair: Vec::new(),
         };
         list.build_transpose(n);
         list
+    }
+
+    /// Allocates (zeroed) the per-pair couple array, for plugins that add couples.
+    pub fn enable_couples(&mut self) {
+        self.couple.clear();
+        self.couple.resize(self.len(), Vec3::ZERO);
     }
 
     /// Fills [`PairList::damping`] from the pair table and the particles' masses.

@@ -84,10 +84,17 @@ pub type ParticleStateQuery<'w, 's> = Query<
         &'static Radius,
         &'static Mass,
         &'static MaterialId,
+        &'static mut Force,
+        &'static mut Torque,
     ),
 >;
 
 /// Refreshes the store from the ECS and rebuilds the lists when the rule asks for it.
+///
+/// The same pass clears every particle's force and torque for the step (the first
+/// thing the force stage would do) and checks that positions and velocities are
+/// finite (a non-finite value halts the run with the particle id and step): one pass
+/// over the particles instead of three.
 #[allow(clippy::too_many_arguments)]
 pub fn refresh_store_and_lists(
     mut particles: ParticleStateQuery,
@@ -97,22 +104,43 @@ pub fn refresh_store_and_lists(
     mut store: ResMut<ParticleStore>,
     mut lists: ResMut<ContactLists>,
     mut counters: ResMut<Counters>,
+    mut halt: ResMut<crate::checks::Halt>,
+    time: Res<crate::resources::SimTime>,
 ) {
     // The store is reused only if it still describes exactly the ECS particles.
     let mut consistent = !lists.dirty && particles.iter().len() == store.len();
     let mut max_disp2 = 0.0f64;
-    if consistent {
-        for (e, _, slot, x, v, w, ..) in &particles {
-            let s = slot.0 as usize;
-            if s >= store.len() || store.entity[s] != e {
-                consistent = false;
-                break;
-            }
-            store.pos[s] = x.0;
-            store.vel[s] = v.0;
-            store.omega[s] = w.0;
-            max_disp2 = max_disp2.max((x.0 - store.pos_at_build[s]).length_squared());
+    let mut bad: Option<u64> = None;
+    let mut all_finite = true;
+    for (e, p, slot, x, v, w, .., mut f, mut t) in &mut particles {
+        f.0 = Vec3::ZERO;
+        t.0 = Vec3::ZERO;
+        all_finite &= x.0.is_finite() & v.0.is_finite();
+        if !all_finite && bad.is_none() {
+            bad = Some(p.id);
         }
+        if !consistent {
+            continue;
+        }
+        let s = slot.0 as usize;
+        if s >= store.len() || store.entity[s] != e {
+            consistent = false;
+            continue;
+        }
+        store.pos[s] = x.0;
+        store.vel[s] = v.0;
+        store.omega[s] = w.0;
+        max_disp2 = max_disp2.max((x.0 - store.pos_at_build[s]).length_squared());
+    }
+    if let Some(id) = bad {
+        if halt.0.is_none() {
+            halt.0 = Some(format!(
+                "particle {id} has a non-finite position or velocity at step {} (t = {:.6e} s); \
+                 the time step is probably too large for the stiffness: check dt/t_col with `powdersim check`",
+                time.step, time.t
+            ));
+        }
+        return;
     }
     let max_disp = max_disp2.sqrt();
     if consistent {
@@ -172,7 +200,7 @@ pub fn rebuild(
     }
     let rows: Vec<Row> = particles
         .iter()
-        .map(|(e, p, s, x, v, w, r, m, mat)| Row {
+        .map(|(e, p, s, x, v, w, r, m, mat, _, _)| Row {
             entity: e,
             id: p.id,
             old: s.0,
@@ -229,7 +257,7 @@ pub fn rebuild(
         old_slot.push(if r.old < old_len { r.old } else { NO_SLOT });
     }
     for (new, &p) in perm.iter().enumerate() {
-        if let Ok((.., mut slot, _, _, _, _, _, _)) = particles.get_mut(rows[p as usize].entity) {
+        if let Ok((_, _, mut slot, ..)) = particles.get_mut(rows[p as usize].entity) {
             slot.0 = new as u32;
         }
     }
