@@ -154,3 +154,34 @@ fn elastic_gas_energy_drift_per_integrator() {
         "gfx was expected to gain energy: {gfx}"
     );
 }
+
+#[test]
+fn priming_includes_contact_forces() {
+    // A sphere resting on a plane at its equilibrium overlap: after priming, the total
+    // force (gravity + contact) that Verlet's first half-step uses is zero.
+    let (r, rho, kn): (f64, f64, f64) = (1e-3, 2500.0, 1e5);
+    let m = rho * 4.0 / 3.0 * std::f64::consts::PI * r.powi(3);
+    let mat = material(rho, kn, 0.3, 0.5);
+    let s = scenario(
+        mat.clone(),
+        mat,
+        vec![particle(Vec3::new(0.0, 0.0, r - m * G / kn), Vec3::ZERO, r)],
+        vec![plane(Vec3::ZERO, Vec3::Z)],
+        Some(Vec3::new(0.0, 0.0, -G)),
+        Integrator::Verlet,
+        DtSpec::CollisionFraction(50.0),
+    );
+    let mut sim = simulation(s);
+    let w = sim.world();
+    let f = w
+        .query::<&powdersim::systems::components::Force>()
+        .iter(w)
+        .next()
+        .unwrap()
+        .0;
+    assert!(
+        f.length() < 1e-9 * m * G,
+        "primed force {f:?} (m g = {})",
+        m * G
+    );
+}

@@ -4,7 +4,7 @@ use bevy_app::{App, Plugin};
 use bevy_ecs::prelude::*;
 use powdersim_systems::checks::Halt;
 use powdersim_systems::contact::system::{
-    gather_contact_forces, write_back_body_loads, write_back_forces,
+    gather_contact_forces, write_back_body_loads, write_back_forces_when_priming,
 };
 use powdersim_systems::material::{compile_materials, PairTable};
 use powdersim_systems::neighbour::system::{
@@ -71,7 +71,7 @@ impl Plugin for CorePlugin {
                     .in_set(StepSet::Neighbours),
                 (
                     gather_contact_forces,
-                    write_back_forces,
+                    write_back_forces_when_priming,
                     write_back_body_loads,
                 )
                     .chain()

@@ -22,10 +22,7 @@ impl Plugin for GravityPlugin {
     fn build(&self, app: &mut App) {
         crate::register_plugin_name(app, "gravity");
         app.insert_resource(Gravity(self.g));
-        app.add_systems(
-            Step,
-            add_gravity.in_set(StepSet::ExternalForces),
-        );
+        app.add_systems(Step, add_gravity.in_set(StepSet::ExternalForces));
     }
 }
 
@@ -123,10 +120,7 @@ pub struct DomainPlugin;
 impl Plugin for DomainPlugin {
     fn build(&self, app: &mut App) {
         crate::register_plugin_name(app, "domain");
-        app.add_systems(
-            Step,
-            remove_escaped_particles.in_set(StepSet::Checks),
-        );
+        app.add_systems(Step, remove_escaped_particles.in_set(StepSet::Checks));
     }
 }
 

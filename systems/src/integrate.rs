@@ -3,6 +3,7 @@
 
 use crate::components::*;
 use crate::resources::SimTime;
+use crate::store::ParticleStore;
 use crate::Vec3;
 use bevy_ecs::prelude::*;
 
@@ -25,25 +26,58 @@ pub fn drift(x: &mut Vec3, v: Vec3, h: f64) {
     *x += h * v;
 }
 
+/// Adds the gathered contact force of `slot` to the external force already in `f`
+/// (gravity and body forces): the integrators read the store's contact results
+/// directly, so no separate write-back pass over the particles is needed, and `Force`
+/// ends the step holding the total (outputs and Verlet read it).
+#[inline]
+fn total_force(f: &mut Force, store: &ParticleStore, slot: &Slot) -> Vec3 {
+    if let Some(c) = store.force.get(slot.0 as usize) {
+        f.0 += *c;
+    }
+    f.0
+}
+
+/// As [`total_force`] for the torque.
+#[inline]
+fn total_torque(t: &mut Torque, store: &ParticleStore, slot: &Slot) -> Vec3 {
+    if let Some(c) = store.torque.get(slot.0 as usize) {
+        t.0 += *c;
+    }
+    t.0
+}
+
+/// Query of the linear integrators.
+type LinearQuery<'w, 's> = Query<
+    'w,
+    's,
+    (
+        &'static Slot,
+        &'static Mass,
+        &'static mut Force,
+        &'static mut Position,
+        &'static mut Velocity,
+    ),
+>;
+
 /// GFX update of positions and velocities.
-pub fn integrate_gfx(
-    time: Res<SimTime>,
-    mut q: Query<(&Mass, &Force, &mut Position, &mut Velocity)>,
-) {
+pub fn integrate_gfx(time: Res<SimTime>, store: Res<ParticleStore>, mut q: LinearQuery) {
     let h = time.dt;
-    for (m, f, mut x, mut v) in &mut q {
-        gfx_step(&mut x.0, &mut v.0, f.0 * m.inv_mass, h);
+    for (slot, m, mut f, mut x, mut v) in &mut q {
+        let a = total_force(&mut f, &store, slot) * m.inv_mass;
+        gfx_step(&mut x.0, &mut v.0, a, h);
     }
 }
 
 /// GFX update of the spin, `ω += h T/I`.
 pub fn integrate_spin_gfx(
     time: Res<SimTime>,
-    mut q: Query<(&Mass, &Torque, &mut AngularVelocity)>,
+    store: Res<ParticleStore>,
+    mut q: Query<(&Slot, &Mass, &mut Torque, &mut AngularVelocity)>,
 ) {
     let h = time.dt;
-    for (m, t, mut w) in &mut q {
-        w.0 += h * m.inv_inertia * t.0;
+    for (slot, m, mut t, mut w) in &mut q {
+        w.0 += h * m.inv_inertia * total_torque(&mut t, &store, slot);
     }
 }
 
@@ -72,11 +106,13 @@ pub fn verlet_drift(
 /// Verlet second half: `v(t+h) = v(t) + h/2 (a(t) + a(t+h))`, from the predicted velocity.
 pub fn verlet_kick(
     time: Res<SimTime>,
-    mut q: Query<(&Mass, &Force, &PreviousForce, &mut Velocity)>,
+    store: Res<ParticleStore>,
+    mut q: Query<(&Slot, &Mass, &mut Force, &PreviousForce, &mut Velocity)>,
 ) {
     let h = time.dt;
-    for (m, f, prev, mut v) in &mut q {
-        v.0 += 0.5 * h * (f.0 - prev.force) * m.inv_mass;
+    for (slot, m, mut f, prev, mut v) in &mut q {
+        let f_new = total_force(&mut f, &store, slot);
+        v.0 += 0.5 * h * (f_new - prev.force) * m.inv_mass;
     }
 }
 
@@ -95,11 +131,19 @@ pub fn verlet_spin_first(
 /// Verlet second half of the spin.
 pub fn verlet_spin_second(
     time: Res<SimTime>,
-    mut q: Query<(&Mass, &Torque, &PreviousForce, &mut AngularVelocity)>,
+    store: Res<ParticleStore>,
+    mut q: Query<(
+        &Slot,
+        &Mass,
+        &mut Torque,
+        &PreviousForce,
+        &mut AngularVelocity,
+    )>,
 ) {
     let h = time.dt;
-    for (m, t, prev, mut w) in &mut q {
-        w.0 += 0.5 * h * (t.0 - prev.torque) * m.inv_inertia;
+    for (slot, m, mut t, prev, mut w) in &mut q {
+        let t_new = total_torque(&mut t, &store, slot);
+        w.0 += 0.5 * h * (t_new - prev.torque) * m.inv_inertia;
     }
 }
 

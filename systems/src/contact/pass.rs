@@ -179,47 +179,57 @@ pub fn wall_pass(
 /// `store.torque` and `store.normal_force` in a fixed order (row pairs, then column
 /// pairs, then walls), so the result is the same for any number of threads.
 pub fn gather(store: &mut ParticleStore, pairs: &PairList, walls: &WallList) {
-    let ParticleStore { force, torque, normal_force, radius, .. } = store;
+    let ParticleStore {
+        force,
+        torque,
+        normal_force,
+        radius,
+        ..
+    } = store;
     let radius = &*radius;
     let has_pairs = pairs.rows() == force.len();
     let has_walls = walls.row_start.len() == force.len() + 1;
     let couples = pairs.couple.len() == pairs.len();
-    (force, torque, normal_force).into_par_iter().enumerate().with_min_len(512).for_each(|(i, (f, t, nf))| {
-        let (mut fs, mut ts, mut ns) = (Vec3::ZERO, Vec3::ZERO, 0.0);
-        if has_pairs {
-            let (mut moments, mut cs) = (Vec3::ZERO, Vec3::ZERO);
-            for k in pairs.row(i) {
-                fs += pairs.force[k];
-                moments += pairs.moment[k];
-                ns += pairs.normal_force[k];
-            }
-            for q in pairs.col_start[i] as usize..pairs.col_start[i + 1] as usize {
-                let k = pairs.col_pair[q] as usize;
-                fs -= pairs.force[k];
-                moments += pairs.moment[k];
-                ns += pairs.normal_force[k];
-            }
-            if couples {
+    (force, torque, normal_force)
+        .into_par_iter()
+        .enumerate()
+        .with_min_len(512)
+        .for_each(|(i, (f, t, nf))| {
+            let (mut fs, mut ts, mut ns) = (Vec3::ZERO, Vec3::ZERO, 0.0);
+            if has_pairs {
+                let (mut moments, mut cs) = (Vec3::ZERO, Vec3::ZERO);
                 for k in pairs.row(i) {
-                    cs += pairs.couple[k];
+                    fs += pairs.force[k];
+                    moments += pairs.moment[k];
+                    ns += pairs.normal_force[k];
                 }
                 for q in pairs.col_start[i] as usize..pairs.col_start[i + 1] as usize {
-                    cs -= pairs.couple[pairs.col_pair[q] as usize];
+                    let k = pairs.col_pair[q] as usize;
+                    fs -= pairs.force[k];
+                    moments += pairs.moment[k];
+                    ns += pairs.normal_force[k];
+                }
+                if couples {
+                    for k in pairs.row(i) {
+                        cs += pairs.couple[k];
+                    }
+                    for q in pairs.col_start[i] as usize..pairs.col_start[i + 1] as usize {
+                        cs -= pairs.couple[pairs.col_pair[q] as usize];
+                    }
+                }
+                ts += radius[i] * moments + cs;
+            }
+            if has_walls {
+                for k in walls.row(i) {
+                    fs += walls.force[k];
+                    ts += walls.torque[k] + walls.couple[k];
+                    ns += walls.normal_force[k];
                 }
             }
-            ts += radius[i] * moments + cs;
-        }
-        if has_walls {
-            for k in walls.row(i) {
-                fs += walls.force[k];
-                ts += walls.torque[k] + walls.couple[k];
-                ns += walls.normal_force[k];
-            }
-        }
-        *f = fs;
-        *t = ts;
-        *nf = ns;
-    });
+            *f = fs;
+            *t = ts;
+            *nf = ns;
+        });
 }
 
 /// Sums the reactions of every wall entry into each body's load (sequential, fixed order).

@@ -1,8 +1,7 @@
-//! Systems of the contact stage: the LSD passes, the gather into particle forces, and
-//! the write-back into the ECS `Force`/`Torque` components.
+//! Systems of the contact stage: the LSD passes and the gather into per-particle
+//! forces in the store (the integrators add those to the ECS `Force`/`Torque`).
 
 use super::pass::{body_loads, gather, pair_pass, wall_pass, LsdOptions};
-use crate::components::{Force, Slot, Torque};
 use crate::material::PairTable;
 use crate::neighbour::system::ContactLists;
 use crate::resources::{Counters, PhysicsSettings, Priming, SimTime};
@@ -45,15 +44,28 @@ pub fn gather_contact_forces(
     body_loads(&mut walls, &lists.walls);
 }
 
-/// Adds the gathered contact forces to the ECS components.
-pub fn write_back_forces(
+/// While priming (forces at t0 without advancing), adds the contact results to the ECS
+/// `Force`/`Torque`, which the skipped integrators would otherwise have done.
+pub fn write_back_forces_when_priming(
+    priming: Res<Priming>,
     store: Res<ParticleStore>,
-    mut q: Query<(&Slot, &mut Force, &mut Torque)>,
+    mut q: Query<(
+        &crate::components::Slot,
+        &mut crate::components::Force,
+        &mut crate::components::Torque,
+    )>,
 ) {
+    if !priming.0 {
+        return;
+    }
     for (slot, mut f, mut t) in &mut q {
-        let s = slot.0 as usize;
-        f.0 += store.force[s];
-        t.0 += store.torque[s];
+        if let (Some(cf), Some(ct)) = (
+            store.force.get(slot.0 as usize),
+            store.torque.get(slot.0 as usize),
+        ) {
+            f.0 += *cf;
+            t.0 += *ct;
+        }
     }
 }
 
