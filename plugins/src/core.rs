@@ -2,7 +2,7 @@
 
 use bevy_app::{App, Plugin};
 use bevy_ecs::prelude::*;
-use powdersim_systems::checks::Halt;
+use powdersim_systems::checks::{Escaped, Halt};
 use powdersim_systems::contact::system::{
     gather_contact_forces, write_back_body_loads, write_back_forces_when_priming,
 };
@@ -52,6 +52,7 @@ impl Plugin for CorePlugin {
         .init_resource::<Priming>()
         .init_resource::<Counters>()
         .init_resource::<Halt>()
+        .init_resource::<Escaped>()
         .init_resource::<PairTable>()
         .init_resource::<ParticleStore>()
         .init_resource::<ContactLists>()

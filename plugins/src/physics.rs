@@ -4,14 +4,13 @@ use bevy_app::{App, Plugin};
 use bevy_ecs::prelude::*;
 use powdersim_systems::checks::remove_escaped_particles;
 use powdersim_systems::contact::system::lsd_contacts;
-use powdersim_systems::forces::add_gravity;
 use powdersim_systems::integrate::*;
 use powdersim_systems::resources::{Gravity, Integrator, PhysicsSettings};
 use powdersim_systems::sets::{ContactStage, Step, StepSet};
 use powdersim_systems::stats::{sample_log, LogSeries};
 use powdersim_systems::Vec3;
 
-/// Gravity: adds m g to every particle (forces were cleared in the store refresh).
+/// Gravity: every particle's force starts the step at m g (set in the store refresh).
 #[derive(Clone, Debug)]
 pub struct GravityPlugin {
     /// Acceleration, m/s².
@@ -21,8 +20,8 @@ pub struct GravityPlugin {
 impl Plugin for GravityPlugin {
     fn build(&self, app: &mut App) {
         crate::register_plugin_name(app, "gravity");
+        // The store refresh starts each force at m g when this resource exists.
         app.insert_resource(Gravity(self.g));
-        app.add_systems(Step, add_gravity.in_set(StepSet::ExternalForces));
     }
 }
 

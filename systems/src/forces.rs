@@ -1,13 +1,4 @@
-//! External forces: gravity (forces are cleared in the store refresh, see
-//! [`crate::neighbour::system::refresh_store_and_lists`]).
-
-use crate::components::{Force, Mass};
-use crate::resources::Gravity;
-use bevy_ecs::prelude::*;
-
-/// Adds m g to every particle.
-pub fn add_gravity(g: Res<Gravity>, mut q: Query<(&Mass, &mut Force)>) {
-    for (m, mut f) in &mut q {
-        f.0 += m.mass * g.0;
-    }
-}
+//! External forces. Gravity has no pass of its own: the store refresh starts every
+//! particle's force at m g when the [`Gravity`](crate::resources::Gravity) resource is
+//! present (see [`crate::neighbour::system::refresh_store_and_lists`]). Further body
+//! forces add into `Force` in `StepSet::ExternalForces`.

@@ -91,10 +91,11 @@ pub type ParticleStateQuery<'w, 's> = Query<
 
 /// Refreshes the store from the ECS and rebuilds the lists when the rule asks for it.
 ///
-/// The same pass clears every particle's force and torque for the step (the first
-/// thing the force stage would do) and checks that positions and velocities are
-/// finite (a non-finite value halts the run with the particle id and step): one pass
-/// over the particles instead of three.
+/// The same pass starts every particle's force for the step at its weight m g (zero
+/// without the gravity plugin's [`Gravity`](crate::resources::Gravity) resource) and its
+/// torque at zero, checks that positions and velocities are finite (a non-finite value
+/// halts the run with the particle id and step) and lists the particles outside the
+/// domain for the domain plugin: one pass over the particles instead of four.
 #[allow(clippy::too_many_arguments)]
 pub fn refresh_store_and_lists(
     mut particles: ParticleStateQuery,
@@ -106,15 +107,23 @@ pub fn refresh_store_and_lists(
     mut counters: ResMut<Counters>,
     mut halt: ResMut<crate::checks::Halt>,
     time: Res<crate::resources::SimTime>,
+    gravity: Option<Res<crate::resources::Gravity>>,
+    domain: Res<crate::resources::Domain>,
+    mut escaped: ResMut<crate::checks::Escaped>,
 ) {
+    let g = gravity.map(|g| g.0).unwrap_or(Vec3::ZERO);
+    escaped.0.clear();
     // The store is reused only if it still describes exactly the ECS particles.
     let mut consistent = !lists.dirty && particles.iter().len() == store.len();
     let mut max_disp2 = 0.0f64;
     let mut bad: Option<u64> = None;
     let mut all_finite = true;
-    for (e, p, slot, x, v, w, .., mut f, mut t) in &mut particles {
-        f.0 = Vec3::ZERO;
+    for (e, p, slot, x, v, w, _, m, _, mut f, mut t) in &mut particles {
+        f.0 = m.mass * g;
         t.0 = Vec3::ZERO;
+        if !domain.contains(x.0) {
+            escaped.0.push(e);
+        }
         all_finite &= x.0.is_finite() & v.0.is_finite();
         if !all_finite && bad.is_none() {
             bad = Some(p.id);
