@@ -2,6 +2,7 @@
 //! wall and particle entities.
 
 use crate::scenario::{self, LoadedScenario, ParticleSource, Scenario, ScenarioError};
+use crate::scenario::{WallShape, WallSpec};
 use bevy_app::App;
 use powdersim_plugins::*;
 use powdersim_systems::components::MaterialId;
@@ -13,8 +14,9 @@ use powdersim_systems::material::{
 use powdersim_systems::neighbour::NeighbourSettings;
 use powdersim_systems::resources::{Domain, PhysicsSettings};
 use powdersim_systems::restart::{self, RestartFile};
-use powdersim_systems::walls::{BodyLoad, BodyVelocity, WallBody};
+use powdersim_systems::walls::{BodyLoad, BodyVelocity, Pose, WallBody, WallGeometry};
 use std::path::Path;
+use std::sync::Arc;
 
 /// An app built from a scenario, with what the driver needs to know about it.
 pub struct BuiltApp {
@@ -158,12 +160,21 @@ pub fn build(loaded: &LoadedScenario) -> Result<BuiltApp, ScenarioError> {
             })
             .unwrap_or_default();
         let m = index(&w.material).unwrap_or(0);
+        let geometry = wall_geometry(loaded, i, w)?;
+        let pose = Pose {
+            translation: w.pose.translation,
+            rotation: powdersim_systems::Quat::from_axis_angle(
+                w.pose.axis.normalize_or(powdersim_systems::Vec3::Z),
+                w.pose.angle,
+            ),
+        };
         world.spawn((
             WallBody {
                 name: w.name.clone(),
                 index: i as u16,
-                shape: w.shape,
+                geometry,
             },
+            pose,
             v,
             MaterialId(m),
             BodyLoad::default(),
@@ -238,4 +249,42 @@ pub fn build(loaded: &LoadedScenario) -> Result<BuiltApp, ScenarioError> {
         from_restart: false,
         particles_initial: count,
     })
+}
+
+/// Builds the geometry of wall `i`: analytic, read from a mesh file, or generated.
+pub fn wall_geometry(
+    loaded: &LoadedScenario,
+    i: usize,
+    w: &WallSpec,
+) -> Result<WallGeometry, ScenarioError> {
+    use powdersim_systems::geometry::{ft4_blade, ft4_vessel, read_mesh, ContactMesh};
+    if let Some(a) = w.shape.analytic() {
+        return Ok(WallGeometry::Analytic(a));
+    }
+    let field = format!("{}: walls[{i}] ({}).shape", loaded.path.display(), w.name);
+    let mesh = match &w.shape {
+        WallShape::Mesh { file, scale } => {
+            let loaded_mesh = read_mesh(&loaded.resolve(file), *scale)
+                .map_err(|e| ScenarioError(format!("{field}: {e}")))?;
+            for warning in &loaded_mesh.warnings {
+                eprintln!("warning: {field}: {warning}");
+            }
+            loaded_mesh.mesh
+        }
+        WallShape::Ft4Vessel(p) => {
+            ft4_vessel(p).map_err(|e| ScenarioError(format!("{field}: {e}")))?
+        }
+        WallShape::Ft4Blade(p) => {
+            ft4_blade(p).map_err(|e| ScenarioError(format!("{field}: {e}")))?
+        }
+        _ => unreachable_shape(&field)?,
+    };
+    let contact = ContactMesh::new(&mesh).map_err(|e| ScenarioError(format!("{field}: {e}")))?;
+    Ok(WallGeometry::Mesh(Arc::new(contact)))
+}
+
+fn unreachable_shape(
+    field: &str,
+) -> Result<powdersim_systems::geometry::TriangleMesh, ScenarioError> {
+    Err(ScenarioError(format!("{field}: unsupported shape")))
 }

@@ -7,7 +7,6 @@ use powdersim_systems::fill::{FillRegion, RadiusDistribution};
 use powdersim_systems::material::MaterialProps;
 use powdersim_systems::neighbour::RebuildRule;
 use powdersim_systems::resources::Integrator;
-use powdersim_systems::walls::analytic::AnalyticShape;
 use powdersim_systems::Vec3;
 use serde::Serialize;
 use std::path::PathBuf;
@@ -102,22 +101,24 @@ pub fn bench_scenario(n: usize, seed: u64) -> Scenario {
             WallSpec {
                 name: "floor".into(),
                 material: "wall".into(),
-                shape: AnalyticShape::Plane {
+                shape: WallShape::Plane {
                     point: Vec3::ZERO,
                     normal: Vec3::Z,
                     radius: None,
                 },
+                pose: Default::default(),
                 velocity: None,
             },
             WallSpec {
                 name: "vessel".into(),
                 material: "wall".into(),
-                shape: AnalyticShape::CylinderInside {
+                shape: WallShape::CylinderInside {
                     base: Vec3::ZERO,
                     axis: Vec3::Z,
                     radius: r_vessel,
                     height: height + 0.01,
                 },
+                pose: Default::default(),
                 velocity: None,
             },
         ],

@@ -39,12 +39,13 @@ fn bed(integrator: Integrator) -> powdersim::scenario::Scenario {
     s.walls.push(powdersim::scenario::WallSpec {
         name: "vessel".into(),
         material: "w".into(),
-        shape: AnalyticShape::CylinderInside {
+        shape: powdersim::scenario::WallShape::CylinderInside {
             base: Vec3::ZERO,
             axis: Vec3::Z,
             radius: 0.0125,
             height: 0.05,
         },
+        pose: Default::default(),
         velocity: None,
     });
     s

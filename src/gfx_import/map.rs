@@ -120,7 +120,8 @@ pub(super) fn ft4_walls(material: &str) -> Vec<WallSpec> {
     let wall = |name: &str, shape| WallSpec {
         name: name.into(),
         material: material.into(),
-        shape,
+        shape: crate::scenario::WallShape::from(shape),
+        pose: Default::default(),
         velocity: None,
     };
     vec![

@@ -111,7 +111,7 @@ pub fn validate(s: &Scenario) -> Vec<String> {
                 names()
             ));
         }
-        if let Some(p) = w.shape.problem() {
+        if let Some(p) = w.shape.analytic().and_then(|a| a.problem()) {
             out.push(format!("walls[{i}] ({}).shape: {p}", w.name));
         }
     }

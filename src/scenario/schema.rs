@@ -140,11 +140,137 @@ pub struct WallSpec {
     pub name: String,
     /// Material name.
     pub material: String,
-    /// Geometry.
-    pub shape: AnalyticShape,
+    /// Geometry, in the body frame.
+    pub shape: WallShape,
+    /// Where the body frame stands at t = 0 (default: the world frame).
+    #[serde(default)]
+    pub pose: PoseSpec,
     /// Constant rigid velocity (translation; rotation about `origin`).
     #[serde(default)]
     pub velocity: Option<WallVelocitySpec>,
+}
+
+/// Wall geometry: analytic primitives, a mesh file, or a generated FT4 part.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub enum WallShape {
+    /// The plane through `point` with unit `normal` towards the particles; with
+    /// `radius`, only that disk.
+    Plane {
+        /// A point of the plane, m.
+        point: Vec3,
+        /// Unit normal towards the particles.
+        normal: Vec3,
+        /// Optional disk radius, m.
+        #[serde(default)]
+        radius: Option<f64>,
+    },
+    /// The inside of a cylinder from `base` along unit `axis`.
+    CylinderInside {
+        /// Centre of the bottom circle, m.
+        base: Vec3,
+        /// Unit axis.
+        axis: Vec3,
+        /// Inner radius, m.
+        radius: f64,
+        /// Height, m.
+        height: f64,
+    },
+    /// A triangle mesh from an STL (binary or ASCII) or OBJ file; `scale` converts the
+    /// file's units to metres (0.001 for a file in mm). Path relative to the scenario.
+    Mesh {
+        /// The file.
+        file: String,
+        /// File units → metres.
+        #[serde(default = "unit_scale")]
+        scale: f64,
+    },
+    /// The generated FT4 vessel (meshed; an analytic `CylinderInside` is cheaper).
+    Ft4Vessel(#[serde(default)] powdersim_systems::geometry::VesselParams),
+    /// The generated FT4 twisted two-bladed impeller with hub and shaft.
+    Ft4Blade(#[serde(default)] powdersim_systems::geometry::BladeParams),
+}
+
+fn unit_scale() -> f64 {
+    1.0
+}
+
+impl WallShape {
+    /// The analytic shape, if this is one.
+    pub fn analytic(&self) -> Option<AnalyticShape> {
+        match *self {
+            WallShape::Plane {
+                point,
+                normal,
+                radius,
+            } => Some(AnalyticShape::Plane {
+                point,
+                normal,
+                radius,
+            }),
+            WallShape::CylinderInside {
+                base,
+                axis,
+                radius,
+                height,
+            } => Some(AnalyticShape::CylinderInside {
+                base,
+                axis,
+                radius,
+                height,
+            }),
+            _ => None,
+        }
+    }
+}
+
+impl From<AnalyticShape> for WallShape {
+    fn from(a: AnalyticShape) -> Self {
+        match a {
+            AnalyticShape::Plane {
+                point,
+                normal,
+                radius,
+            } => WallShape::Plane {
+                point,
+                normal,
+                radius,
+            },
+            AnalyticShape::CylinderInside {
+                base,
+                axis,
+                radius,
+                height,
+            } => WallShape::CylinderInside {
+                base,
+                axis,
+                radius,
+                height,
+            },
+        }
+    }
+}
+
+/// Initial pose of a body: a rotation of `angle` radians about `axis`, then a
+/// translation.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PoseSpec {
+    /// Position of the body origin, m.
+    pub translation: Vec3,
+    /// Rotation axis (any length > 0).
+    pub axis: Vec3,
+    /// Rotation angle, rad.
+    pub angle: f64,
+}
+
+impl Default for PoseSpec {
+    fn default() -> Self {
+        PoseSpec {
+            translation: Vec3::ZERO,
+            axis: Vec3::Z,
+            angle: 0.0,
+        }
+    }
 }
 
 /// A constant rigid-body velocity.

@@ -25,3 +25,6 @@ pub mod walls;
 
 /// Double-precision 3-vector used for every position, velocity and force.
 pub type Vec3 = glam::DVec3;
+
+/// Double-precision rotation quaternion used for body poses.
+pub type Quat = glam::DQuat;

@@ -57,15 +57,17 @@ pub struct PairRecord {
     pub spring: Vec3,
 }
 
-/// Tangential history of one particle–wall contact.
+/// Contact history of one particle with one wall body (up to four contacts).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct WallContactRecord {
     /// Particle id.
     pub particle: u64,
     /// Wall body index.
     pub wall: u16,
-    /// Tangential spring, m.
-    pub spring: Vec3,
+    /// Contact normals (particle → wall).
+    pub normals: Vec<Vec3>,
+    /// Tangential springs, m.
+    pub springs: Vec<Vec3>,
 }
 
 /// The whole restart file.
@@ -89,6 +91,9 @@ pub struct RestartFile {
     pub pairs: Vec<PairRecord>,
     /// Touching wall contacts.
     pub wall_contacts: Vec<WallContactRecord>,
+    /// Pose of each wall body at the last neighbour build (by body index).
+    #[serde(default)]
+    pub wall_poses_at_build: Vec<crate::walls::Pose>,
 }
 
 impl RestartFile {
@@ -184,11 +189,15 @@ pub fn capture(world: &mut World, scenario: &str) -> RestartFile {
         }
     }
     let wall_contacts = (0..lists.walls.len())
-        .filter(|&k| lists.walls.touching[k])
-        .map(|k| WallContactRecord {
-            particle: store.id[lists.walls.particle[k] as usize],
-            wall: lists.walls.wall[k],
-            spring: lists.walls.spring[k],
+        .filter(|&k| lists.walls.touching(k))
+        .map(|k| {
+            let h = &lists.walls.history[k];
+            WallContactRecord {
+                particle: store.id[lists.walls.particle[k] as usize],
+                wall: lists.walls.wall[k],
+                normals: h.normal[..h.count as usize].to_vec(),
+                springs: h.spring[..h.count as usize].to_vec(),
+            }
         })
         .collect();
     RestartFile {
@@ -201,6 +210,7 @@ pub fn capture(world: &mut World, scenario: &str) -> RestartFile {
         particles: particles.into_iter().map(|(_, p)| p).collect(),
         pairs,
         wall_contacts,
+        wall_poses_at_build: world.resource::<WallStore>().pose_at_build.clone(),
     }
 }
 
@@ -248,7 +258,18 @@ pub fn restore(world: &mut World, file: &RestartFile, keep_dt: Option<f64>) -> R
     world.insert_resource(time);
     world.insert_resource(file.counters);
     let settings = *world.resource::<NeighbourSettings>();
-    let walls = world.resource::<WallStore>().clone();
+    // The lists are rebuilt with the walls where they stood at the last build.
+    let mut walls = world.resource::<WallStore>().clone();
+    if file.wall_poses_at_build.len() == walls.len() {
+        let mut q = world.query::<&crate::walls::WallBody>();
+        for body in q.iter(world) {
+            let i = body.index as usize;
+            walls.geometry[i] =
+                crate::walls::PosedGeometry::new(&body.geometry, &file.wall_poses_at_build[i]);
+        }
+        walls.pose_at_build = file.wall_poses_at_build.clone();
+        world.resource_mut::<WallStore>().pose_at_build = file.wall_poses_at_build.clone();
+    }
     let mut store = std::mem::take(&mut *world.resource_mut::<ParticleStore>());
     let mut lists = std::mem::take(&mut *world.resource_mut::<ContactLists>());
     let mut state: SystemState<ParticleStateQuery> = SystemState::new(world);
@@ -274,18 +295,22 @@ pub fn restore(world: &mut World, file: &RestartFile, keep_dt: Option<f64>) -> R
             }
         }
     }
-    let wall_map: HashMap<(u64, u16), Vec3> = file
+    let wall_map: HashMap<(u64, u16), &WallContactRecord> = file
         .wall_contacts
         .iter()
-        .map(|r| ((r.particle, r.wall), r.spring))
+        .map(|r| ((r.particle, r.wall), r))
         .collect();
     for k in 0..lists.walls.len() {
-        if let Some(s) = wall_map.get(&(
+        let key = (
             store.id[lists.walls.particle[k] as usize],
             lists.walls.wall[k],
-        )) {
-            lists.walls.spring[k] = *s;
-            lists.walls.touching[k] = true;
+        );
+        if let Some(r) = wall_map.get(&key) {
+            let h = &mut lists.walls.history[k];
+            let n = r.normals.len().min(r.springs.len()).min(h.normal.len());
+            h.count = n as u8;
+            h.normal[..n].copy_from_slice(&r.normals[..n]);
+            h.spring[..n].copy_from_slice(&r.springs[..n]);
         }
     }
     lists.steps_since_build = file.steps_since_build;

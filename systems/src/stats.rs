@@ -61,7 +61,7 @@ pub fn overlap_stats(store: &ParticleStore, lists: &ContactLists) -> (usize, f64
             }
         }
     }
-    let wall_contacts = lists.walls.touching.iter().filter(|t| **t).count();
+    let wall_contacts: usize = lists.walls.history.iter().map(|h| h.count as usize).sum();
     (
         n + wall_contacts,
         if n > 0 { sum / n as f64 } else { 0.0 },

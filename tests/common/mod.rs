@@ -45,11 +45,12 @@ pub fn plane(point: Vec3, normal: Vec3) -> WallSpec {
     WallSpec {
         name: "plane".into(),
         material: "w".into(),
-        shape: AnalyticShape::Plane {
+        shape: powdersim::scenario::WallShape::Plane {
             point,
             normal: normal.normalize(),
             radius: None,
         },
+        pose: Default::default(),
         velocity: None,
     }
 }

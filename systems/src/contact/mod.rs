@@ -3,3 +3,4 @@
 pub mod lsd;
 pub mod pass;
 pub mod system;
+pub mod wall_pass;

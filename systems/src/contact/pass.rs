@@ -2,9 +2,8 @@
 //! particle–wall entries, in parallel, writing per-contact results; then the
 //! deterministic gather of those results into per-particle forces and body loads.
 
-use super::lsd::{
-    contact_torque, contact_velocity, normal_force_magnitude, tangential_force, TangentialLaw,
-};
+use super::lsd::{contact_velocity, normal_force_magnitude, tangential_force, TangentialLaw};
+pub use super::wall_pass::wall_pass;
 use crate::material::PairTable;
 use crate::neighbour::list::PairList;
 use crate::neighbour::walls::WallList;
@@ -108,73 +107,6 @@ pub fn pair_pass(
         .reduce(|| 0.0, f64::max)
 }
 
-/// The LSD pass over all particle–wall entries (the wall has infinite mass). Returns the
-/// largest overlap / radius.
-pub fn wall_pass(
-    store: &ParticleStore,
-    list: &mut WallList,
-    walls: &WallStore,
-    table: &PairTable,
-    opt: LsdOptions,
-) -> f64 {
-    let WallList {
-        particle,
-        wall,
-        spring,
-        touching,
-        force,
-        torque,
-        couple,
-        point,
-        normal_force,
-        ..
-    } = list;
-    (&*particle, &*wall, spring, touching)
-        .into_par_iter()
-        .zip((force, torque, couple, point, normal_force).into_par_iter())
-        .with_min_len(256)
-        .map(|((&i, &w, s, t), (f, tq, cp, pt, nf))| {
-            let i = i as usize;
-            let w = w as usize;
-            let (xi, ri) = (store.pos[i], store.radius[i]);
-            *cp = Vec3::ZERO;
-            let hit = walls.shapes[w]
-                .nearest(xi, 2.0 * ri)
-                .filter(|sp| sp.distance < ri);
-            let Some(sp) = hit else {
-                *t = false;
-                *s = Vec3::ZERO;
-                *f = Vec3::ZERO;
-                *tq = Vec3::ZERO;
-                *nf = 0.0;
-                return 0.0;
-            };
-            let n = sp.normal;
-            let overlap = ri - sp.distance;
-            let p = table.get(store.material[i], walls.material[w]);
-            let m_red = 1.0 / store.inv_mass[i];
-            let cn = 2.0 * p.gamma * (m_red * p.kn).sqrt();
-            let vw = walls.velocity[w].at(sp.point);
-            let v = contact_velocity(store.vel[i], vw, store.omega[i], Vec3::ZERO, ri, 0.0, n);
-            let vn = v.dot(n);
-            let vt = v - vn * n;
-            let fn_mag = normal_force_magnitude(p.kn, cn, overlap, vn, opt.clamp_tension);
-            let law = TangentialLaw {
-                kt: p.kt,
-                ct: p.ct_over_cn * cn,
-                mu: p.mu,
-            };
-            let ft = tangential_force(s, n, vt, opt.spring_dt, &law, fn_mag);
-            *t = true;
-            *f = ft - fn_mag * n;
-            *tq = contact_torque(ri, n, ft);
-            *pt = sp.point;
-            *nf = fn_mag.abs();
-            overlap / ri
-        })
-        .reduce(|| 0.0, f64::max)
-}
-
 /// Sums the per-contact results (zero for pairs not touching) into `store.force`,
 /// `store.torque` and `store.normal_force` in a fixed order (row pairs, then column
 /// pairs, then walls), so the result is the same for any number of threads.
@@ -238,16 +170,12 @@ pub fn body_loads(walls: &mut WallStore, list: &WallList) {
         *l = BodyLoad::default();
     }
     for k in 0..list.len() {
-        if !list.touching[k] {
+        if !list.touching(k) {
             continue;
         }
-        let w = list.wall[k] as usize;
-        let v = walls.velocity[w];
-        let f = -list.force[k];
-        let t = (list.point[k] - v.origin).cross(f) - list.couple[k];
-        let load = &mut walls.load[w];
-        load.force += f;
-        load.torque += t;
+        let load = &mut walls.load[list.wall[k] as usize];
+        load.force -= list.force[k];
+        load.torque += list.body_torque[k] - list.couple[k];
     }
     for (l, v) in walls.load.iter_mut().zip(&walls.velocity) {
         l.power = -(l.force.dot(v.linear) + l.torque.dot(v.angular));

@@ -9,7 +9,7 @@ use crate::components::*;
 use crate::material::PairTable;
 use crate::resources::Counters;
 use crate::store::ParticleStore;
-use crate::walls::{BodyVelocity, WallBody, WallStore};
+use crate::walls::{BodyVelocity, Pose, PosedGeometry, WallBody, WallStore};
 use crate::Vec3;
 use bevy_ecs::prelude::*;
 
@@ -42,29 +42,45 @@ pub fn search_reach(table: &PairTable, material: &[u16], radius: &[f64]) -> Vec<
         .collect()
 }
 
-/// Copies wall geometry and velocities into the [`WallStore`].
+/// Copies wall geometry (at the current pose), velocities and materials into the
+/// [`WallStore`], and bounds how far each body moved since the last list build.
 pub fn refresh_wall_store(
-    walls: Query<(&WallBody, &BodyVelocity, &MaterialId)>,
+    walls: Query<(&WallBody, &Pose, &BodyVelocity, &MaterialId)>,
     mut store: ResMut<WallStore>,
 ) {
     let n = walls
         .iter()
-        .map(|(w, _, _)| w.index as usize + 1)
+        .map(|(w, ..)| w.index as usize + 1)
         .max()
         .unwrap_or(0);
     if store.len() != n {
-        *store = WallStore {
-            shapes: Vec::with_capacity(n),
+        let mut fresh = WallStore {
+            geometry: Vec::with_capacity(n),
             material: vec![0; n],
             velocity: vec![BodyVelocity::default(); n],
             load: vec![Default::default(); n],
+            pose_at_build: vec![Pose::default(); n],
+            bounding_radius: vec![0.0; n],
             moved_since_build: vec![0.0; n],
         };
-        store.shapes = walls.iter().map(|(w, _, _)| w.shape).collect();
+        let mut sorted: Vec<_> = walls.iter().collect();
+        sorted.sort_by_key(|(w, ..)| w.index);
+        for (w, pose, ..) in sorted {
+            fresh.geometry.push(PosedGeometry::new(&w.geometry, pose));
+            fresh.pose_at_build[w.index as usize] = *pose;
+            fresh.bounding_radius[w.index as usize] = w.geometry.bounding_radius();
+        }
+        *store = fresh;
     }
-    for (w, v, m) in &walls {
+    for (w, pose, v, m) in &walls {
         let i = w.index as usize;
-        store.shapes[i] = w.shape;
+        if store.pose_at_build[i] != *pose
+            || !matches!(w.geometry, crate::walls::WallGeometry::Analytic(_))
+        {
+            store.geometry[i] = PosedGeometry::new(&w.geometry, pose);
+        }
+        store.moved_since_build[i] =
+            pose.displacement_bound(&store.pose_at_build[i], store.bounding_radius[i]);
         store.velocity[i] = *v;
         store.material[i] = m.0;
     }
@@ -278,7 +294,7 @@ pub fn rebuild(
         &store.radius,
         &reach,
         settings.skin,
-        &walls.shapes,
+        &walls.geometry,
     );
     wall_list.carry_history_from(&lists.walls, &old_slot);
     lists.pairs = pairs;
@@ -289,8 +305,17 @@ pub fn rebuild(
 }
 
 /// Resets the wall displacement bounds after a build.
-pub fn reset_wall_motion(lists: Res<ContactLists>, mut walls: ResMut<WallStore>) {
+pub fn reset_wall_motion(
+    lists: Res<ContactLists>,
+    mut walls: ResMut<WallStore>,
+    q: Query<(&WallBody, &Pose)>,
+) {
     if lists.steps_since_build == 0 {
         walls.moved_since_build.iter_mut().for_each(|m| *m = 0.0);
+        for (w, pose) in &q {
+            if let Some(p) = walls.pose_at_build.get_mut(w.index as usize) {
+                *p = *pose;
+            }
+        }
     }
 }

@@ -1,12 +1,50 @@
 //! Particle–wall candidate list: for each particle (CSR rows by slot), the wall bodies
-//! within reach, with the tangential history and per-step results beside them.
+//! within reach, with the contact history and per-step results beside them.
+//!
+//! A particle may touch one body at several places (a mesh's concave corner): each
+//! entry keeps up to [`MAX_WALL_CONTACTS`] contact histories, and a new contact takes
+//! over the history of the previous step's contact with the nearest normal, so rolling
+//! across a seam between triangles keeps the tangential spring.
 
 use super::list::NO_SLOT;
-use crate::walls::analytic::AnalyticShape;
+use crate::walls::query::{sphere_wall_hits, WallHit, WallScratch, MAX_WALL_CONTACTS};
+use crate::walls::PosedGeometry;
 use crate::Vec3;
 use rayon::prelude::*;
 
-/// Candidate particle–wall contacts in CSR rows by particle slot.
+/// Tangential history of the contacts of one (particle, body) entry.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct WallHistory {
+    /// Contacts in use.
+    pub count: u8,
+    /// Contact normal of each (particle → wall).
+    pub normal: [Vec3; MAX_WALL_CONTACTS],
+    /// Tangential spring of each, m.
+    pub spring: [Vec3; MAX_WALL_CONTACTS],
+}
+
+impl WallHistory {
+    /// The spring of the previous contact whose normal is nearest `n` (within 60°) and
+    /// not yet `taken`, marking it taken.
+    pub fn take_nearest(&self, n: Vec3, taken: &mut [bool; MAX_WALL_CONTACTS]) -> Vec3 {
+        let mut best: Option<(usize, f64)> = None;
+        for k in 0..self.count as usize {
+            let d = self.normal[k].dot(n);
+            if !taken[k] && d > 0.5 && best.is_none_or(|(_, b)| d > b) {
+                best = Some((k, d));
+            }
+        }
+        match best {
+            Some((k, _)) => {
+                taken[k] = true;
+                self.spring[k]
+            }
+            None => Vec3::ZERO,
+        }
+    }
+}
+
+/// Candidate particle–wall entries in CSR rows by particle slot.
 #[derive(Clone, Debug, Default)]
 pub struct WallList {
     /// Row of particle `i` is `row_start[i]..row_start[i+1]`.
@@ -15,19 +53,17 @@ pub struct WallList {
     pub particle: Vec<u32>,
     /// Wall body index of each entry.
     pub wall: Vec<u16>,
-    /// Tangential spring, m.
-    pub spring: Vec<Vec3>,
-    /// Whether the contact touched at the last step.
-    pub touching: Vec<bool>,
+    /// Contact history of each entry.
+    pub history: Vec<WallHistory>,
     /// Force on the particle of the step, N.
     pub force: Vec<Vec3>,
     /// Torque on the particle of the step, N·m.
     pub torque: Vec<Vec3>,
     /// Pure couple on the particle (rolling resistance); the wall gets its opposite.
     pub couple: Vec<Vec3>,
-    /// Contact point of the step, m.
-    pub point: Vec<Vec3>,
-    /// Normal force magnitude of the step, N.
+    /// Torque the entry's contacts exert on the body about its velocity origin, N·m.
+    pub body_torque: Vec<Vec3>,
+    /// Sum of normal force magnitudes of the step, N.
     pub normal_force: Vec<f64>,
 }
 
@@ -48,30 +84,37 @@ impl WallList {
         self.row_start[i] as usize..self.row_start[i + 1] as usize
     }
 
-    /// Lists, for every particle, the walls whose surface is within
+    /// Whether entry `k` touched at the last step.
+    #[inline]
+    pub fn touching(&self, k: usize) -> bool {
+        self.history[k].count > 0
+    }
+
+    /// Lists, for every particle, the bodies whose surface is within
     /// `radius + reach + skin` of its centre.
     pub fn build(
         pos: &[Vec3],
         radius: &[f64],
         reach: &[f64],
         skin: f64,
-        shapes: &[AnalyticShape],
+        walls: &[PosedGeometry],
     ) -> WallList {
         let rows: Vec<Vec<u16>> = (0..pos.len())
             .into_par_iter()
-            .with_min_len(512)
-            .map(|i| {
-                let range = radius[i] + reach[i] + skin;
-                shapes
-                    .iter()
-                    .enumerate()
-                    .filter(|(_, s)| {
-                        s.nearest(pos[i], 2.0 * radius[i])
-                            .is_some_and(|sp| sp.distance < range)
-                    })
-                    .map(|(w, _)| w as u16)
-                    .collect()
-            })
+            .with_min_len(256)
+            .map_init(
+                || (WallScratch::default(), Vec::<WallHit>::new()),
+                |(scratch, hits), i| {
+                    let mut row = Vec::new();
+                    for (w, g) in walls.iter().enumerate() {
+                        sphere_wall_hits(g, pos[i], radius[i], reach[i] + skin, scratch, hits);
+                        if !hits.is_empty() {
+                            row.push(w as u16);
+                        }
+                    }
+                    row
+                },
+            )
             .collect();
         let mut row_start = vec![0u32];
         let (mut particle, mut wall) = (Vec::new(), Vec::new());
@@ -87,17 +130,16 @@ impl WallList {
             row_start,
             particle,
             wall,
-            spring: vec![Vec3::ZERO; m],
-            touching: vec![false; m],
+            history: vec![WallHistory::default(); m],
             force: vec![Vec3::ZERO; m],
             torque: vec![Vec3::ZERO; m],
             couple: vec![Vec3::ZERO; m],
-            point: vec![Vec3::ZERO; m],
+            body_torque: vec![Vec3::ZERO; m],
             normal_force: vec![0.0; m],
         }
     }
 
-    /// Copies the history of persisting (particle, wall) contacts from `old`.
+    /// Copies the history of persisting (particle, wall) entries from `old`.
     pub fn carry_history_from(&mut self, old: &WallList, old_slot: &[u32]) {
         if old.is_empty() {
             return;
@@ -109,10 +151,7 @@ impl WallList {
             }
             let w = self.wall[k];
             if let Some(q) = old.row(o as usize).find(|&q| old.wall[q] == w) {
-                if old.touching[q] {
-                    self.spring[k] = old.spring[q];
-                    self.touching[k] = true;
-                }
+                self.history[k] = old.history[q];
             }
         }
     }

@@ -101,17 +101,16 @@ impl AnalyticShape {
         }
     }
 
-    /// The shape moved by a rigid translation `t` (rotation about the shape's own axis
-    /// leaves planes and cylinders unchanged).
-    pub fn translated(&self, t: Vec3) -> AnalyticShape {
+    /// The shape (given in a body frame) placed by the rigid motion `x → q x + t`.
+    pub fn posed(&self, t: Vec3, q: glam::DQuat) -> AnalyticShape {
         match *self {
             AnalyticShape::Plane {
                 point,
                 normal,
                 radius,
             } => AnalyticShape::Plane {
-                point: point + t,
-                normal,
+                point: q * point + t,
+                normal: q * normal,
                 radius,
             },
             AnalyticShape::CylinderInside {
@@ -120,8 +119,8 @@ impl AnalyticShape {
                 radius,
                 height,
             } => AnalyticShape::CylinderInside {
-                base: base + t,
-                axis,
+                base: q * base + t,
+                axis: q * axis,
                 radius,
                 height,
             },

@@ -1,21 +1,115 @@
-//! Wall bodies: analytic primitives (and, later, triangle meshes) as entities with a
-//! pose, a velocity, a material and the load the particles exert on them.
+//! Wall bodies: analytic primitives and triangle meshes as entities with a pose, a
+//! velocity, a material and the load the particles exert on them.
 
 pub mod analytic;
+pub mod query;
 
+use crate::geometry::ContactMesh;
 use crate::Vec3;
 use analytic::AnalyticShape;
 use bevy_ecs::prelude::*;
+use glam::DQuat;
+use std::sync::Arc;
 
-/// A wall body's geometry in world coordinates at the current time.
+/// A wall body's geometry, in the body's own frame.
+#[derive(Clone, Debug)]
+pub enum WallGeometry {
+    /// An analytic primitive (exact and cheap).
+    Analytic(AnalyticShape),
+    /// A triangle mesh, queried in the body frame so a moving body's BVH is never rebuilt.
+    Mesh(Arc<ContactMesh>),
+}
+
+impl WallGeometry {
+    /// Radius of a sphere about the body origin that contains the geometry (infinite for
+    /// unbounded analytic shapes), m.
+    pub fn bounding_radius(&self) -> f64 {
+        match self {
+            WallGeometry::Analytic(_) => f64::INFINITY,
+            WallGeometry::Mesh(m) => {
+                let v = m.trimesh().vertices();
+                v.iter().map(|p| p.length()).fold(0.0, f64::max)
+            }
+        }
+    }
+}
+
+/// A wall body: its name, its index in the per-step [`WallStore`] and its geometry.
 #[derive(Component, Clone, Debug)]
 pub struct WallBody {
     /// Name from the scenario ("vessel", "floor", "blade").
     pub name: String,
     /// Index of this body in the per-step [`WallStore`].
     pub index: u16,
-    /// The shape.
-    pub shape: AnalyticShape,
+    /// The geometry in the body frame.
+    pub geometry: WallGeometry,
+}
+
+/// Pose of a body: body frame → world, `x_world = rotation · x_body + translation`.
+#[derive(Component, Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Pose {
+    /// Position of the body origin, m.
+    pub translation: Vec3,
+    /// Orientation.
+    pub rotation: DQuat,
+}
+
+impl Default for Pose {
+    fn default() -> Self {
+        Pose {
+            translation: Vec3::ZERO,
+            rotation: DQuat::IDENTITY,
+        }
+    }
+}
+
+impl Pose {
+    /// Body-frame point to world.
+    #[inline]
+    pub fn to_world(&self, p: Vec3) -> Vec3 {
+        self.rotation * p + self.translation
+    }
+
+    /// World point to the body frame.
+    #[inline]
+    pub fn to_body(&self, p: Vec3) -> Vec3 {
+        self.rotation.inverse() * (p - self.translation)
+    }
+
+    /// Upper bound of how far any point within `radius` of the origin moved from `other`.
+    pub fn displacement_bound(&self, other: &Pose, radius: f64) -> f64 {
+        let dq = self.rotation * other.rotation.inverse();
+        let angle = 2.0 * dq.w.abs().min(1.0).acos();
+        let rot = if radius.is_finite() {
+            angle * radius
+        } else if angle > 0.0 {
+            f64::INFINITY
+        } else {
+            0.0
+        };
+        (self.translation - other.translation).length() + rot
+    }
+}
+
+/// The geometry of one body for the step, ready for queries.
+#[derive(Clone, Debug)]
+pub enum PosedGeometry {
+    /// An analytic shape already moved into world coordinates.
+    Analytic(AnalyticShape),
+    /// A mesh with the pose to query it through.
+    Mesh(Arc<ContactMesh>, Pose),
+}
+
+impl PosedGeometry {
+    /// Places body-frame geometry at `pose`.
+    pub fn new(g: &WallGeometry, pose: &Pose) -> Self {
+        match g {
+            WallGeometry::Analytic(s) => {
+                PosedGeometry::Analytic(s.posed(pose.translation, pose.rotation))
+            }
+            WallGeometry::Mesh(m) => PosedGeometry::Mesh(m.clone(), *pose),
+        }
+    }
 }
 
 /// Rigid-body velocity of a wall: linear velocity and angular velocity about `origin`.
@@ -51,14 +145,18 @@ pub struct BodyLoad {
 /// Per-step dense copy of every wall body, indexed by [`WallBody::index`].
 #[derive(Resource, Clone, Debug, Default)]
 pub struct WallStore {
-    /// Shapes in world coordinates.
-    pub shapes: Vec<AnalyticShape>,
+    /// Geometry at the current pose.
+    pub geometry: Vec<PosedGeometry>,
     /// Material index of each body.
     pub material: Vec<u16>,
     /// Velocity of each body.
     pub velocity: Vec<BodyVelocity>,
     /// Load accumulated this step.
     pub load: Vec<BodyLoad>,
+    /// Pose of each body at the last neighbour build.
+    pub pose_at_build: Vec<Pose>,
+    /// Bounding radius of each body's geometry about its origin, m.
+    pub bounding_radius: Vec<f64>,
     /// How far each body has moved since the last neighbour build (bound), m.
     pub moved_since_build: Vec<f64>,
 }
@@ -66,11 +164,11 @@ pub struct WallStore {
 impl WallStore {
     /// Number of bodies.
     pub fn len(&self) -> usize {
-        self.shapes.len()
+        self.geometry.len()
     }
 
     /// Whether there are no bodies.
     pub fn is_empty(&self) -> bool {
-        self.shapes.is_empty()
+        self.geometry.is_empty()
     }
 }
