@@ -154,7 +154,7 @@ pub fn bench_scenario(n: usize, seed: u64) -> Scenario {
 fn cache_path(n: usize, seed: u64) -> PathBuf {
     std::env::temp_dir()
         .join("powdersim-bench")
-        .join(format!("bed-{n}-seed{seed}-v2.restart.json"))
+        .join(format!("bed-{n}-seed{seed}-v3.restart.json"))
 }
 
 /// Returns the cached settled bed for `n` particles, making it first if needed.

@@ -134,7 +134,7 @@ fn nan_in_a_restart_file_is_named() {
     let r = write(
         dir.path(),
         "r.json",
-        r#"{"format":"powdersim-restart","version":1,"scenario":"x","time":{"t":0,"dt":1e-6,"step":0},
+        r#"{"format":"powdersim-restart","version":2,"scenario":"x","time":{"t":0,"dt":1e-6,"step":0},
         "counters":{"particles_lost":0,"neighbour_builds":0,"max_overlap_ratio":0,"step_max_overlap_ratio":0},
         "steps_since_build":0,"particles":[{"id":7,"x":[0,0,null],"v":[0,0,0],"w":[0,0,0],"f":[0,0,0],"t":[0,0,0],
         "r":1e-3,"m":1e-5,"material":"powder","group":0,"x_build":[0,0,0]}],"pairs":[],"wall_contacts":[]}"#,

@@ -17,7 +17,7 @@ use std::collections::HashMap;
 /// Format tag written into every restart file.
 pub const FORMAT: &str = "powdersim-restart";
 /// Current format version.
-pub const VERSION: u32 = 1;
+pub const VERSION: u32 = 2;
 
 /// One particle's full state.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
