@@ -2,6 +2,7 @@
 //! pose, a velocity, a material and the load the particles exert on them.
 
 pub mod analytic;
+pub mod kinematics;
 
 use crate::Vec3;
 use analytic::AnalyticShape;
