@@ -14,7 +14,9 @@ use powdersim_systems::material::{
 use powdersim_systems::neighbour::NeighbourSettings;
 use powdersim_systems::resources::{Domain, PhysicsSettings};
 use powdersim_systems::restart::{self, RestartFile};
-use powdersim_systems::walls::{BodyLoad, BodyVelocity, Pose, WallBody, WallGeometry};
+use powdersim_systems::walls::{
+    BodyLoad, BodyVelocity, KinematicMotion, Pose, WallBody, WallGeometry,
+};
 use std::path::Path;
 use std::sync::Arc;
 
@@ -125,6 +127,12 @@ pub fn build(loaded: &LoadedScenario) -> Result<BuiltApp, ScenarioError> {
         app.add_plugins(SpinPlugin);
     }
     app.add_plugins(DomainPlugin);
+    if s.walls
+        .iter()
+        .any(|w| w.motion != powdersim_systems::walls::kinematics::Motion::Fixed)
+    {
+        app.add_plugins(KinematicsPlugin);
+    }
     app.add_plugins(LogPlugin {
         interval: s.output.log_interval,
     });
@@ -150,35 +158,47 @@ pub fn build(loaded: &LoadedScenario) -> Result<BuiltApp, ScenarioError> {
     world.insert_resource(PairOverrides(overrides));
 
     // walls
+    let t0 = powdersim_systems::walls::stage::force_time(
+        &powdersim_systems::resources::SimTime {
+            t: 0.0,
+            dt,
+            step: 0,
+        },
+        &physics,
+    );
     for (i, w) in s.walls.iter().enumerate() {
-        let v = w
-            .velocity
-            .map(|v| BodyVelocity {
-                linear: v.linear,
-                angular: v.angular,
-                origin: v.origin,
-            })
-            .unwrap_or_default();
         let m = index(&w.material).unwrap_or(0);
         let geometry = wall_geometry(loaded, i, w)?;
-        let pose = Pose {
+        let initial = Pose {
             translation: w.pose.translation,
             rotation: powdersim_systems::Quat::from_axis_angle(
                 w.pose.axis.normalize_or(powdersim_systems::Vec3::Z),
                 w.pose.angle,
             ),
         };
-        world.spawn((
+        let state = powdersim_systems::walls::kinematics::state_at(&w.motion, &initial, t0);
+        let velocity = BodyVelocity {
+            linear: state.linear_velocity,
+            angular: state.angular_velocity,
+            origin: state.pose.translation,
+        };
+        let mut body = world.spawn((
             WallBody {
                 name: w.name.clone(),
                 index: i as u16,
                 geometry,
             },
-            pose,
-            v,
+            state.pose,
+            velocity,
             MaterialId(m),
             BodyLoad::default(),
         ));
+        if w.motion != powdersim_systems::walls::kinematics::Motion::Fixed {
+            body.insert(KinematicMotion {
+                motion: w.motion.clone(),
+                initial,
+            });
+        }
     }
     world
         .run_system_cached(powdersim_systems::neighbour::system::refresh_wall_store)

@@ -107,7 +107,7 @@ pub fn bench_scenario(n: usize, seed: u64) -> Scenario {
                     radius: None,
                 },
                 pose: Default::default(),
-                velocity: None,
+                motion: Default::default(),
             },
             WallSpec {
                 name: "vessel".into(),
@@ -119,7 +119,7 @@ pub fn bench_scenario(n: usize, seed: u64) -> Scenario {
                     height: height + 0.01,
                 },
                 pose: Default::default(),
-                velocity: None,
+                motion: Default::default(),
             },
         ],
         particles: ParticleSource::Fill(FillSpec {

@@ -46,7 +46,7 @@ fn bed(integrator: Integrator) -> powdersim::scenario::Scenario {
             height: 0.05,
         },
         pose: Default::default(),
-        velocity: None,
+        motion: Default::default(),
     });
     s
 }

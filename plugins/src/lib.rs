@@ -10,13 +10,15 @@
 //! | [`SpinPlugin`] | integration of particle spin (left out: particles do not rotate) |
 //! | [`DomainPlugin`] | removal and counting of particles that leave the domain |
 //! | [`LogPlugin`] | the log series (log.csv) |
+//! | [`KinematicsPlugin`] | prescribed motion of wall bodies (FT4 helix, phases, constant) |
 
 mod core;
 mod physics;
 
 pub use core::{CorePlugin, EnabledPlugins};
 pub use physics::{
-    DomainPlugin, GravityPlugin, IntegratorPlugin, LogPlugin, LsdContactPlugin, SpinPlugin,
+    DomainPlugin, GravityPlugin, IntegratorPlugin, KinematicsPlugin, LogPlugin, LsdContactPlugin,
+    SpinPlugin,
 };
 
 /// Records a plugin's name in [`EnabledPlugins`] (called from each plugin's `build`).

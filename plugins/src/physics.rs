@@ -141,3 +141,18 @@ impl Plugin for LogPlugin {
         app.add_systems(Step, sample_log.in_set(StepSet::Statistics));
     }
 }
+
+/// Kinematic bodies: moves every body with a `KinematicMotion` (constant velocity,
+/// phases, the FT4 helix) to its pose at the step's force-evaluation time.
+#[derive(Clone, Debug, Default)]
+pub struct KinematicsPlugin;
+
+impl Plugin for KinematicsPlugin {
+    fn build(&self, app: &mut App) {
+        crate::register_plugin_name(app, "kinematics");
+        app.add_systems(
+            Step,
+            powdersim_systems::walls::stage::move_kinematic_bodies.in_set(StepSet::Kinematics),
+        );
+    }
+}

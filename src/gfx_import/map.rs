@@ -122,7 +122,7 @@ pub(super) fn ft4_walls(material: &str) -> Vec<WallSpec> {
         material: material.into(),
         shape: crate::scenario::WallShape::from(shape),
         pose: Default::default(),
-        velocity: None,
+        motion: Default::default(),
     };
     vec![
         wall(

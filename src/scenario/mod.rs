@@ -111,6 +111,18 @@ pub fn validate(s: &Scenario) -> Vec<String> {
                 names()
             ));
         }
+        if let Err(e) = w.motion.validate() {
+            out.push(format!("walls[{i}] ({}).motion: {e}", w.name));
+        }
+        if !(w.pose.translation.is_finite()
+            && w.pose.angle.is_finite()
+            && w.pose.axis.length() > 0.0)
+        {
+            out.push(format!(
+                "walls[{i}] ({}).pose: translation and angle must be finite and the axis non-zero",
+                w.name
+            ));
+        }
         if let Some(p) = w.shape.analytic().and_then(|a| a.problem()) {
             out.push(format!("walls[{i}] ({}).shape: {p}", w.name));
         }

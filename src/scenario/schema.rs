@@ -145,9 +145,10 @@ pub struct WallSpec {
     /// Where the body frame stands at t = 0 (default: the world frame).
     #[serde(default)]
     pub pose: PoseSpec,
-    /// Constant rigid velocity (translation; rotation about `origin`).
+    /// Prescribed motion of the body (default: fixed). Constant velocities rotate about
+    /// the body origin.
     #[serde(default)]
-    pub velocity: Option<WallVelocitySpec>,
+    pub motion: powdersim_systems::walls::kinematics::Motion,
 }
 
 /// Wall geometry: analytic primitives, a mesh file, or a generated FT4 part.
@@ -271,21 +272,6 @@ impl Default for PoseSpec {
             angle: 0.0,
         }
     }
-}
-
-/// A constant rigid-body velocity.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct WallVelocitySpec {
-    /// Linear velocity, m/s.
-    #[serde(default)]
-    pub linear: Vec3,
-    /// Angular velocity, rad/s.
-    #[serde(default)]
-    pub angular: Vec3,
-    /// Rotation centre, m.
-    #[serde(default)]
-    pub origin: Vec3,
 }
 
 /// Where the particles come from.

@@ -51,7 +51,7 @@ pub fn plane(point: Vec3, normal: Vec3) -> WallSpec {
             radius: None,
         },
         pose: Default::default(),
-        velocity: None,
+        motion: Default::default(),
     }
 }
 

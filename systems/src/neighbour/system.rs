@@ -79,8 +79,11 @@ pub fn refresh_wall_store(
         {
             store.geometry[i] = PosedGeometry::new(&w.geometry, pose);
         }
-        store.moved_since_build[i] =
-            pose.displacement_bound(&store.pose_at_build[i], store.bounding_radius[i]);
+        store.moved_since_build[i] = crate::walls::kinematics::max_displacement(
+            &store.pose_at_build[i],
+            pose,
+            store.bounding_radius[i],
+        );
         store.velocity[i] = *v;
         store.material[i] = m.0;
     }

@@ -2,13 +2,14 @@
 //! velocity, a material and the load the particles exert on them.
 
 pub mod analytic;
+pub mod kinematics;
 pub mod query;
+pub mod stage;
 
 use crate::geometry::ContactMesh;
 use crate::Vec3;
 use analytic::AnalyticShape;
 use bevy_ecs::prelude::*;
-use glam::DQuat;
 use std::sync::Arc;
 
 /// A wall body's geometry, in the body's own frame.
@@ -46,49 +47,16 @@ pub struct WallBody {
 }
 
 /// Pose of a body: body frame → world, `x_world = rotation · x_body + translation`.
-#[derive(Component, Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
-pub struct Pose {
-    /// Position of the body origin, m.
-    pub translation: Vec3,
-    /// Orientation.
-    pub rotation: DQuat,
-}
+pub use kinematics::RigidPose as Pose;
 
-impl Default for Pose {
-    fn default() -> Self {
-        Pose {
-            translation: Vec3::ZERO,
-            rotation: DQuat::IDENTITY,
-        }
-    }
-}
-
-impl Pose {
-    /// Body-frame point to world.
-    #[inline]
-    pub fn to_world(&self, p: Vec3) -> Vec3 {
-        self.rotation * p + self.translation
-    }
-
-    /// World point to the body frame.
-    #[inline]
-    pub fn to_body(&self, p: Vec3) -> Vec3 {
-        self.rotation.inverse() * (p - self.translation)
-    }
-
-    /// Upper bound of how far any point within `radius` of the origin moved from `other`.
-    pub fn displacement_bound(&self, other: &Pose, radius: f64) -> f64 {
-        let dq = self.rotation * other.rotation.inverse();
-        let angle = 2.0 * dq.w.abs().min(1.0).acos();
-        let rot = if radius.is_finite() {
-            angle * radius
-        } else if angle > 0.0 {
-            f64::INFINITY
-        } else {
-            0.0
-        };
-        (self.translation - other.translation).length() + rot
-    }
+/// A body's prescribed motion and the pose it starts from; the kinematics stage sets
+/// the body's [`Pose`] and [`BodyVelocity`] from them in closed form each step.
+#[derive(Component, Clone, Debug, PartialEq)]
+pub struct KinematicMotion {
+    /// The motion.
+    pub motion: kinematics::Motion,
+    /// Pose at t = 0.
+    pub initial: Pose,
 }
 
 /// The geometry of one body for the step, ready for queries.

@@ -50,7 +50,7 @@ pub fn sphere_wall_hits(
             }
         }
         PosedGeometry::Mesh(mesh, pose) => {
-            let local = pose.to_body(centre);
+            let local = pose.inverse_transform_point(centre);
             if mesh
                 .sphere_contacts(
                     local,
@@ -65,7 +65,7 @@ pub fn sphere_wall_hits(
             }
             for c in scratch.surface.iter().take(MAX_WALL_CONTACTS) {
                 out.push(WallHit {
-                    point: pose.to_world(c.point),
+                    point: pose.transform_point(c.point),
                     // the mesh's normal points from the surface to the centre
                     normal: -(pose.rotation * c.normal),
                     overlap: c.overlap,
