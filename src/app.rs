@@ -226,9 +226,33 @@ pub fn build(loaded: &LoadedScenario) -> Result<BuiltApp, ScenarioError> {
             }
         }
         (ParticleSource::Fill(f), _) => {
-            let placed = fill::place(&f.region, f.count, &f.radius, s.seed).map_err(|e| {
-                ScenarioError(format!("{}: particles.Fill: {e}", loaded.path.display()))
-            })?;
+            // Lattice sites that would touch a meshed tool already in place (a blade) are skipped.
+            let tools: Vec<_> = world
+                .resource::<powdersim_systems::walls::WallStore>()
+                .geometry
+                .iter()
+                .filter(|g| matches!(g, powdersim_systems::walls::PosedGeometry::Mesh(..)))
+                .cloned()
+                .collect();
+            let blocked = |c: powdersim_systems::Vec3, r: f64| {
+                let mut scratch = powdersim_systems::walls::query::WallScratch::default();
+                let mut hits = Vec::new();
+                tools.iter().any(|g| {
+                    powdersim_systems::walls::query::sphere_wall_hits(
+                        g,
+                        c,
+                        r,
+                        0.0,
+                        &mut scratch,
+                        &mut hits,
+                    );
+                    hits.iter().any(|h| h.overlap > 0.0)
+                })
+            };
+            let placed = fill::place_avoiding(&f.region, f.count, &f.radius, s.seed, blocked)
+                .map_err(|e| {
+                    ScenarioError(format!("{}: particles.Fill: {e}", loaded.path.display()))
+                })?;
             let m = index(&f.material).unwrap_or(0);
             for (i, (x, r)) in placed.into_iter().enumerate() {
                 world.spawn(particle_bundle(&ParticleSpec {

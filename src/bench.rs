@@ -7,6 +7,7 @@ use powdersim_systems::fill::{FillRegion, RadiusDistribution};
 use powdersim_systems::material::MaterialProps;
 use powdersim_systems::neighbour::RebuildRule;
 use powdersim_systems::resources::Integrator;
+use powdersim_systems::walls::kinematics::{HelixDirection, Motion};
 use powdersim_systems::Vec3;
 use serde::Serialize;
 use std::path::PathBuf;
@@ -21,6 +22,8 @@ pub struct BenchOptions {
     pub seconds: f64,
     /// Seed of the fill.
     pub seed: u64,
+    /// Add the FT4 blade (meshed), settled into the bed and turning down its helix.
+    pub blade: bool,
 }
 
 /// One bench measurement.
@@ -66,9 +69,9 @@ pub fn bench_material() -> MaterialProps {
 }
 
 /// The bench scenario: `n` particles poured into a 25 mm cylinder and settled.
-pub fn bench_scenario(n: usize, seed: u64) -> Scenario {
+pub fn bench_scenario(n: usize, seed: u64, blade: bool) -> Scenario {
     let r_vessel = 0.0125;
-    let per_layer = 120.0;
+    let per_layer = if blade { 95.0 } else { 120.0 };
     let height = ((n as f64 / per_layer).ceil() + 2.0) * 1.8e-3 + 0.002;
     let mut materials = std::collections::BTreeMap::new();
     materials.insert("powder".to_string(), bench_material());
@@ -121,7 +124,10 @@ pub fn bench_scenario(n: usize, seed: u64) -> Scenario {
                 pose: Default::default(),
                 motion: Default::default(),
             },
-        ],
+        ]
+        .into_iter()
+        .chain(blade.then(bench_blade))
+        .collect(),
         particles: ParticleSource::Fill(FillSpec {
             region: FillRegion::Cylinder {
                 base: Vec3::ZERO,
@@ -151,15 +157,33 @@ pub fn bench_scenario(n: usize, seed: u64) -> Scenario {
     }
 }
 
-fn cache_path(n: usize, seed: u64) -> PathBuf {
+/// Height of the blade's bottom edge in the bench bed, m.
+pub const BENCH_BLADE_HEIGHT: f64 = 0.02;
+
+/// The FT4 blade wall (fixed; the bench gives it the helix after the bed settled).
+pub fn bench_blade() -> WallSpec {
+    WallSpec {
+        name: "blade".into(),
+        material: "wall".into(),
+        shape: WallShape::Ft4Blade(Default::default()),
+        pose: PoseSpec {
+            translation: Vec3::new(0.0, 0.0, BENCH_BLADE_HEIGHT),
+            ..Default::default()
+        },
+        motion: Motion::Fixed,
+    }
+}
+
+fn cache_path(n: usize, seed: u64, blade: bool) -> PathBuf {
+    let b = if blade { "-blade" } else { "" };
     std::env::temp_dir()
         .join("powdersim-bench")
-        .join(format!("bed-{n}-seed{seed}-v3.restart.json"))
+        .join(format!("bed-{n}-seed{seed}{b}-v3.restart.json"))
 }
 
 /// Returns the cached settled bed for `n` particles, making it first if needed.
-pub fn settled_bed(n: usize, seed: u64, progress: bool) -> anyhow::Result<PathBuf> {
-    let path = cache_path(n, seed);
+pub fn settled_bed(n: usize, seed: u64, blade: bool, progress: bool) -> anyhow::Result<PathBuf> {
+    let path = cache_path(n, seed, blade);
     if path.exists() {
         return Ok(path);
     }
@@ -170,11 +194,11 @@ pub fn settled_bed(n: usize, seed: u64, progress: bool) -> anyhow::Result<PathBu
         path.display()
     );
     let loaded = LoadedScenario {
-        scenario: bench_scenario(n, seed),
+        scenario: bench_scenario(n, seed, blade),
         path: dir.join("bench.ron"),
     };
     let opts = RunOptions {
-        out: dir.join(format!("fill-{n}")),
+        out: dir.join(format!("fill-{n}{}", if blade { "-blade" } else { "" })),
         progress,
         interrupt: Default::default(),
     };
@@ -185,8 +209,19 @@ pub fn settled_bed(n: usize, seed: u64, progress: bool) -> anyhow::Result<PathBu
 
 /// Runs the bench with the current rayon pool.
 pub fn bench(opts: &BenchOptions, progress: bool) -> anyhow::Result<BenchResult> {
-    let bed = settled_bed(opts.particles, opts.seed, progress)?;
-    let mut s = bench_scenario(opts.particles, opts.seed);
+    let bed = settled_bed(opts.particles, opts.seed, opts.blade, progress)?;
+    let mut s = bench_scenario(opts.particles, opts.seed, opts.blade);
+    if let Some(b) = s.walls.iter_mut().find(|w| w.name == "blade") {
+        b.motion = Motion::Ft4Helix {
+            tip_speed: 0.1,
+            helix_angle: 5f64.to_radians(),
+            blade_radius: 0.01175,
+            direction: HelixDirection::Down,
+            start_height: BENCH_BLADE_HEIGHT,
+            stop_height: 0.002,
+            axis: Vec3::Z,
+        };
+    }
     s.particles = ParticleSource::Restart(bed.display().to_string());
     let loaded = LoadedScenario {
         scenario: s,

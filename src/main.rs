@@ -65,6 +65,9 @@ enum Command {
         /// Print one JSON line.
         #[arg(long)]
         json: bool,
+        /// Add the meshed FT4 blade, settled into the bed and turning down its helix.
+        #[arg(long)]
+        blade: bool,
     },
     /// Convert GFX Material.in (and Control.in) into a scenario, printed as RON on stdout.
     ImportGfx {
@@ -203,11 +206,13 @@ fn real_main(cli: Cli) -> anyhow::Result<ExitCode> {
             threads,
             seconds,
             json,
+            blade,
         } => {
             let opts = powdersim::bench::BenchOptions {
                 particles,
                 seconds,
                 seed: 1,
+                blade,
             };
             let r = with_pool(threads, || powdersim::bench::bench(&opts, !json))??;
             if json {

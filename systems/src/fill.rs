@@ -112,6 +112,19 @@ pub fn place(
     dist: &RadiusDistribution,
     seed: u64,
 ) -> Result<Vec<(Vec3, f64)>, FillError> {
+    place_avoiding(region, count, dist, seed, |_, _| false)
+}
+
+/// As [`place`], skipping lattice sites where `blocked(centre, radius)`: a sphere of that
+/// radius around the site (which contains any particle jittered in the site's cell)
+/// would touch a tool already in the vessel, such as a blade.
+pub fn place_avoiding(
+    region: &FillRegion,
+    count: usize,
+    dist: &RadiusDistribution,
+    seed: u64,
+    blocked: impl Fn(Vec3, f64) -> bool,
+) -> Result<Vec<(Vec3, f64)>, FillError> {
     let (rmin, rmax) = (dist.min(), dist.max());
     if !(rmin.is_finite() && rmin > 0.0 && rmax >= rmin) {
         return Err(FillError::Invalid(format!(
@@ -161,7 +174,7 @@ pub fn place(
         for j in 0..ny {
             for i in 0..nx {
                 let c = offset + Vec3::new(i as f64, j as f64, k as f64) * a;
-                if inside(c) {
+                if inside(c) && !blocked(c, 0.5 * a * 3f64.sqrt()) {
                     layer.push(c);
                 }
             }

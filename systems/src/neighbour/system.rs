@@ -60,7 +60,6 @@ pub fn refresh_wall_store(
             velocity: vec![BodyVelocity::default(); n],
             load: vec![Default::default(); n],
             pose_at_build: vec![Pose::default(); n],
-            bounding_radius: vec![0.0; n],
             moved_since_build: vec![0.0; n],
         };
         let mut sorted: Vec<_> = walls.iter().collect();
@@ -68,7 +67,6 @@ pub fn refresh_wall_store(
         for (w, pose, ..) in sorted {
             fresh.geometry.push(PosedGeometry::new(&w.geometry, pose));
             fresh.pose_at_build[w.index as usize] = *pose;
-            fresh.bounding_radius[w.index as usize] = w.geometry.bounding_radius();
         }
         *store = fresh;
     }
@@ -79,11 +77,7 @@ pub fn refresh_wall_store(
         {
             store.geometry[i] = PosedGeometry::new(&w.geometry, pose);
         }
-        store.moved_since_build[i] = crate::walls::kinematics::max_displacement(
-            &store.pose_at_build[i],
-            pose,
-            store.bounding_radius[i],
-        );
+        store.moved_since_build[i] = w.geometry.displacement_bound(&store.pose_at_build[i], pose);
         store.velocity[i] = *v;
         store.material[i] = m.0;
     }

@@ -127,6 +127,43 @@ impl AnalyticShape {
         }
     }
 
+    /// How far the surface of `self` is from the surface of `other` (the same shape
+    /// moved), m: finite when the motion keeps the surface's orientation (a plane moving
+    /// along or turning about its normal, a cylinder moving along or turning about its
+    /// axis), infinite otherwise.
+    pub fn surface_shift(&self, other: &AnalyticShape) -> f64 {
+        let same_dir = |a: Vec3, b: Vec3| (a - b).length() < 1e-12;
+        match (*self, *other) {
+            (
+                AnalyticShape::Plane {
+                    point: p,
+                    normal: n,
+                    ..
+                },
+                AnalyticShape::Plane {
+                    point: q,
+                    normal: m,
+                    ..
+                },
+            ) if same_dir(n, m) => {
+                let d = q - p;
+                let along = d.dot(n);
+                let across = (d - along * n).length();
+                // a bounded disk also moves sideways
+                along.abs() + across
+            }
+            (
+                AnalyticShape::CylinderInside {
+                    base: p, axis: u, ..
+                },
+                AnalyticShape::CylinderInside {
+                    base: q, axis: w, ..
+                },
+            ) if same_dir(u, w) => (q - p).length(),
+            _ => f64::INFINITY,
+        }
+    }
+
     /// Checks the shape's numbers; returns a description of the first problem.
     pub fn problem(&self) -> Option<String> {
         let unit = |v: Vec3| v.is_finite() && (v.length() - 1.0).abs() < 1e-9;

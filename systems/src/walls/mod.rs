@@ -22,14 +22,40 @@ pub enum WallGeometry {
 }
 
 impl WallGeometry {
-    /// Radius of a sphere about the body origin that contains the geometry (infinite for
-    /// unbounded analytic shapes), m.
-    pub fn bounding_radius(&self) -> f64 {
+    /// Upper bound of how far any point of the geometry moved between two poses, m.
+    ///
+    /// For a mesh: |Δtranslation| + 2 sin(θ/2) × (largest distance of a vertex from the
+    /// axis of the relative rotation), so a blade turning about its own axis is charged
+    /// for its radius, not for the length of its shaft.
+    pub fn displacement_bound(&self, from: &Pose, to: &Pose) -> f64 {
+        let shift = (to.translation - from.translation).length();
+        let dq = to.rotation * from.rotation.inverse();
+        let (axis, angle) = dq.to_axis_angle();
+        if angle == 0.0 || !angle.is_finite() {
+            return shift;
+        }
         match self {
-            WallGeometry::Analytic(_) => f64::INFINITY,
+            WallGeometry::Analytic(a) => {
+                // Only the surface matters: a plane turning about its normal or a cylinder
+                // about its axis does not move it.
+                let (p, q) = (
+                    a.posed(from.translation, from.rotation),
+                    a.posed(to.translation, to.rotation),
+                );
+                p.surface_shift(&q)
+            }
             WallGeometry::Mesh(m) => {
-                let v = m.trimesh().vertices();
-                v.iter().map(|p| p.length()).fold(0.0, f64::max)
+                let axis = axis.normalize_or(Vec3::Z);
+                let reach = m
+                    .trimesh()
+                    .vertices()
+                    .iter()
+                    .map(|p| {
+                        let q = from.rotation * *p;
+                        (q - q.dot(axis) * axis).length()
+                    })
+                    .fold(0.0, f64::max);
+                shift + 2.0 * (0.5 * angle).sin().abs() * reach
             }
         }
     }
@@ -123,8 +149,6 @@ pub struct WallStore {
     pub load: Vec<BodyLoad>,
     /// Pose of each body at the last neighbour build.
     pub pose_at_build: Vec<Pose>,
-    /// Bounding radius of each body's geometry about its origin, m.
-    pub bounding_radius: Vec<f64>,
     /// How far each body has moved since the last neighbour build (bound), m.
     pub moved_since_build: Vec<f64>,
 }
