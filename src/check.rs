@@ -9,6 +9,71 @@ pub const WARN_DT_OVER_TCOL: f64 = 0.1;
 /// dt/t_col above which `check` fails (fewer than 4 steps per collision).
 pub const MAX_DT_OVER_TCOL: f64 = 0.25;
 
+/// Largest distance a body point may move per step, as a fraction of the smallest
+/// particle radius, before `check` warns: 2 % of the radius is the 1 %-of-diameter
+/// overlap that a contact is usually allowed, made in a single step.
+pub const MAX_BODY_STEP_OVER_RMIN: f64 = 0.02;
+
+/// Smallest particle radius the scenario creates (fill or list), m.
+fn smallest_radius(loaded: &LoadedScenario) -> Option<f64> {
+    match &loaded.scenario.particles {
+        ParticleSource::Fill(f) => Some(f.radius.min()),
+        ParticleSource::List(l) => l.iter().map(|p| p.radius).reduce(f64::min),
+        ParticleSource::Restart(p) => crate::app::read_restart(&loaded.resolve(p))
+            .ok()
+            .and_then(|r| r.particles.iter().map(|q| q.r).reduce(f64::min)),
+    }
+}
+
+/// Upper bound of how far a point of wall `w` moves in one step of `dt` (None for a
+/// fixed body).
+fn body_step_displacement(
+    loaded: &LoadedScenario,
+    i: usize,
+    w: &crate::scenario::WallSpec,
+    dt: f64,
+) -> Result<Option<f64>, String> {
+    use powdersim_systems::walls::kinematics::{ft4_axial_speed, helix_angular_speed, Motion};
+    use powdersim_systems::Vec3;
+    let segments: Vec<(Vec3, Vec3)> = match &w.motion {
+        Motion::Fixed => return Ok(None),
+        Motion::Constant { linear, angular } => vec![(*linear, *angular)],
+        Motion::Phases(p) => p.iter().map(|p| (p.linear, p.angular)).collect(),
+        Motion::Ft4Helix {
+            tip_speed,
+            helix_angle,
+            blade_radius,
+            axis,
+            ..
+        } => vec![(
+            *axis * ft4_axial_speed(*tip_speed, *helix_angle),
+            *axis * helix_angular_speed(*tip_speed, *blade_radius),
+        )],
+    };
+    let geometry = crate::app::wall_geometry(loaded, i, w).map_err(|e| e.to_string())?;
+    let vertices: Vec<Vec3> = match &geometry {
+        powdersim_systems::walls::WallGeometry::Mesh(m) => m.trimesh().vertices().to_vec(),
+        powdersim_systems::walls::WallGeometry::Analytic(_) => Vec::new(),
+    };
+    let rot =
+        powdersim_systems::Quat::from_axis_angle(w.pose.axis.normalize_or(Vec3::Z), w.pose.angle);
+    let speed = segments
+        .iter()
+        .map(|(lin, ang)| {
+            let a = ang.normalize_or_zero();
+            let reach = vertices
+                .iter()
+                .map(|p| {
+                    let q = rot * *p;
+                    (q - q.dot(a) * a).length()
+                })
+                .fold(0.0, f64::max);
+            lin.length() + ang.length() * reach
+        })
+        .fold(0.0, f64::max);
+    Ok(Some(speed * dt))
+}
+
 /// What `check` found.
 #[derive(Clone, Debug, Serialize)]
 pub struct CheckReport {
@@ -86,6 +151,22 @@ pub fn check(loaded: &LoadedScenario) -> CheckReport {
                  error of several per cent; dt ≤ t_col/20 is the usual choice",
                 1.0 / r
             ));
+        }
+    }
+    if let Some(rmin) = smallest_radius(loaded) {
+        for (i, w) in s.walls.iter().enumerate() {
+            match body_step_displacement(loaded, i, w, dt) {
+                Ok(Some(step)) if step > MAX_BODY_STEP_OVER_RMIN * rmin => warnings.push(format!(
+                    "walls[{i}] ({}): a point of the body moves up to {step:.3e} m per step, {:.1} % of the smallest \
+                     radius ({rmin:.3e} m; above {:.0} % the body can push into or through particles within one \
+                     step): reduce dt or the body speed",
+                    w.name,
+                    100.0 * step / rmin,
+                    100.0 * MAX_BODY_STEP_OVER_RMIN
+                )),
+                Err(e) => errors.push(e),
+                _ => {}
+            }
         }
     }
     if s.time.duration > 0.0 && dt > 0.0 {
