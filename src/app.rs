@@ -32,6 +32,8 @@ pub struct BuiltApp {
     pub from_restart: bool,
     /// Particle count at the start.
     pub particles_initial: usize,
+    /// Walls that enter after the fill: (scenario wall index, body index).
+    pub pending_walls: Vec<(usize, u16)>,
 }
 
 /// Reads and checks a restart file; errors name the file and the fix.
@@ -133,6 +135,15 @@ pub fn build(loaded: &LoadedScenario) -> Result<BuiltApp, ScenarioError> {
     {
         app.add_plugins(KinematicsPlugin);
     }
+    if let Some(crate::scenario::TesterSpec::Ft4(t)) = &s.tester {
+        if let Some(i) = s.walls.iter().position(|w| w.name == t.blade) {
+            let body = wall_order(s).iter().position(|&k| k == i).unwrap_or(i);
+            app.add_plugins(Ft4TesterPlugin {
+                blade: body as u16,
+                interval: t.sample_interval,
+            });
+        }
+    }
     app.add_plugins(LogPlugin {
         interval: s.output.log_interval,
     });
@@ -157,47 +168,14 @@ pub fn build(loaded: &LoadedScenario) -> Result<BuiltApp, ScenarioError> {
     world.insert_resource(compile_pair_table(&mats, &overrides));
     world.insert_resource(PairOverrides(overrides));
 
-    // walls
-    let t0 = powdersim_systems::walls::stage::force_time(
-        &powdersim_systems::resources::SimTime {
-            t: 0.0,
-            dt,
-            step: 0,
-        },
-        &physics,
-    );
-    for (i, w) in s.walls.iter().enumerate() {
-        let m = index(&w.material).unwrap_or(0);
-        let geometry = wall_geometry(loaded, i, w)?;
-        let initial = Pose {
-            translation: w.pose.translation,
-            rotation: powdersim_systems::Quat::from_axis_angle(
-                w.pose.axis.normalize_or(powdersim_systems::Vec3::Z),
-                w.pose.angle,
-            ),
-        };
-        let state = powdersim_systems::walls::kinematics::state_at(&w.motion, &initial, t0);
-        let velocity = BodyVelocity {
-            linear: state.linear_velocity,
-            angular: state.angular_velocity,
-            origin: state.pose.translation,
-        };
-        let mut body = world.spawn((
-            WallBody {
-                name: w.name.clone(),
-                index: i as u16,
-                geometry,
-            },
-            state.pose,
-            velocity,
-            MaterialId(m),
-            BodyLoad::default(),
-        ));
-        if w.motion != powdersim_systems::walls::kinematics::Motion::Fixed {
-            body.insert(KinematicMotion {
-                motion: w.motion.clone(),
-                initial,
-            });
+    // walls: those that enter after the fill get the highest body indices
+    let order = wall_order(s);
+    let mut pending_walls = Vec::new();
+    for (body, &i) in order.iter().enumerate() {
+        if s.walls[i].after_fill && matches!(s.particles, ParticleSource::Fill(_)) {
+            pending_walls.push((i, body as u16));
+        } else {
+            spawn_wall(world, loaded, i, body as u16, &physics, dt)?;
         }
     }
     world
@@ -278,6 +256,7 @@ pub fn build(loaded: &LoadedScenario) -> Result<BuiltApp, ScenarioError> {
                 t_col,
                 from_restart: true,
                 particles_initial: count,
+                pending_walls,
             });
         }
         (ParticleSource::Restart(p), None) => {
@@ -292,6 +271,7 @@ pub fn build(loaded: &LoadedScenario) -> Result<BuiltApp, ScenarioError> {
         t_col,
         from_restart: false,
         particles_initial: count,
+        pending_walls,
     })
 }
 
@@ -331,4 +311,72 @@ fn unreachable_shape(
     field: &str,
 ) -> Result<powdersim_systems::geometry::TriangleMesh, ScenarioError> {
     Err(ScenarioError(format!("{field}: unsupported shape")))
+}
+
+/// Body indices: walls present from the start first, then those entering after the fill.
+pub fn wall_order(s: &Scenario) -> Vec<usize> {
+    let mut order: Vec<usize> = (0..s.walls.len())
+        .filter(|&i| !s.walls[i].after_fill)
+        .collect();
+    order.extend((0..s.walls.len()).filter(|&i| s.walls[i].after_fill));
+    order
+}
+
+/// Spawns scenario wall `i` as body `body`, posed at its motion's state at the first
+/// force evaluation.
+pub fn spawn_wall(
+    world: &mut bevy_ecs::world::World,
+    loaded: &LoadedScenario,
+    i: usize,
+    body: u16,
+    physics: &PhysicsSettings,
+    dt: f64,
+) -> Result<(), ScenarioError> {
+    let s = &loaded.scenario;
+    let w = &s.walls[i];
+    let material = s
+        .materials
+        .keys()
+        .position(|k| *k == w.material)
+        .unwrap_or(0) as u16;
+    let geometry = wall_geometry(loaded, i, w)?;
+    let initial = Pose {
+        translation: w.pose.translation,
+        rotation: powdersim_systems::Quat::from_axis_angle(
+            w.pose.axis.normalize_or(powdersim_systems::Vec3::Z),
+            w.pose.angle,
+        ),
+    };
+    let t0 = powdersim_systems::walls::stage::force_time(
+        &powdersim_systems::resources::SimTime {
+            t: 0.0,
+            dt,
+            step: 0,
+        },
+        physics,
+    );
+    let state = powdersim_systems::walls::kinematics::state_at(&w.motion, &initial, t0);
+    let velocity = BodyVelocity {
+        linear: state.linear_velocity,
+        angular: state.angular_velocity,
+        origin: state.pose.translation,
+    };
+    let mut e = world.spawn((
+        WallBody {
+            name: w.name.clone(),
+            index: body,
+            geometry,
+        },
+        state.pose,
+        velocity,
+        MaterialId(material),
+        BodyLoad::default(),
+    ));
+    if w.motion != powdersim_systems::walls::kinematics::Motion::Fixed {
+        e.insert(KinematicMotion {
+            motion: w.motion.clone(),
+            initial,
+        });
+    }
+    Ok(())
 }

@@ -111,6 +111,7 @@ pub fn bench_scenario(n: usize, seed: u64, blade: bool) -> Scenario {
                 },
                 pose: Default::default(),
                 motion: Default::default(),
+                after_fill: false,
             },
             WallSpec {
                 name: "vessel".into(),
@@ -123,6 +124,7 @@ pub fn bench_scenario(n: usize, seed: u64, blade: bool) -> Scenario {
                 },
                 pose: Default::default(),
                 motion: Default::default(),
+                after_fill: false,
             },
         ]
         .into_iter()
@@ -154,6 +156,7 @@ pub fn bench_scenario(n: usize, seed: u64, blade: bool) -> Scenario {
             log_interval: 0.0,
             restart_interval: None,
         },
+        tester: None,
     }
 }
 
@@ -171,6 +174,7 @@ pub fn bench_blade() -> WallSpec {
             ..Default::default()
         },
         motion: Motion::Fixed,
+        after_fill: false,
     }
 }
 

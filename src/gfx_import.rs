@@ -193,6 +193,7 @@ pub fn import(
             log_interval: c.log_interval,
             restart_interval: (c.restart_interval > 0.0).then_some(c.restart_interval),
         },
+        tester: None,
     };
     Ok(GfxImport {
         scenario,

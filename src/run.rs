@@ -90,6 +90,9 @@ pub struct Summary {
     pub fill: Option<FillReport>,
     /// The final restart file.
     pub restart: String,
+    /// The FT4 flow energies, when the scenario has the FT4 tester.
+    #[serde(flatten)]
+    pub ft4: Option<crate::ft4_report::Ft4Report>,
 }
 
 /// A simulation being driven.
@@ -221,6 +224,12 @@ impl Simulation {
         doomed.len()
     }
 
+    /// Total mass of the particles, kg.
+    pub fn particle_mass(&mut self) -> f64 {
+        let w = self.world();
+        w.query::<&Mass>().iter(w).map(|m| m.mass).sum()
+    }
+
     /// Height of the highest particle top, m.
     pub fn bed_top(&mut self) -> f64 {
         let w = self.world();
@@ -265,7 +274,11 @@ pub fn run(loaded: LoadedScenario, opts: &RunOptions) -> anyhow::Result<Summary>
         if sim.world().resource::<PhysicsSettings>().integrator == Integrator::Verlet {
             sim.prime();
         }
+        sim.world()
+            .insert_resource(powdersim_systems::walls::stage::HoldKinematics(true));
         let (ended_by, settle_time, ke) = sim.settle(&f.settle, opts);
+        sim.world()
+            .insert_resource(powdersim_systems::walls::stage::HoldKinematics(false));
         let removed = f.split_height.map(|h| sim.split(h)).unwrap_or(0);
         // the fill's own clock restarts at zero for the main run
         {
@@ -284,6 +297,14 @@ pub fn run(loaded: LoadedScenario, opts: &RunOptions) -> anyhow::Result<Summary>
         sim.write_restart(&path)?;
         let particles = sim.particle_count();
         let bed_top = sim.bed_top();
+        // tools that enter onto the settled bed (a blade lowered from above)
+        let pending = std::mem::take(&mut sim.built.pending_walls);
+        let physics = *sim.world().resource::<PhysicsSettings>();
+        for (i, body) in pending {
+            let loaded = sim.loaded.clone();
+            crate::app::spawn_wall(sim.world(), &loaded, i, body, &physics, dt)?;
+        }
+        sim.world().resource_mut::<ContactLists>().dirty = true;
         fill = Some(FillReport {
             ended_by,
             settle_time,
@@ -301,6 +322,14 @@ pub fn run(loaded: LoadedScenario, opts: &RunOptions) -> anyhow::Result<Summary>
 
     // Main run.
     let particles_initial = sim.particle_count();
+    if let Some(mut s) = sim
+        .world()
+        .get_resource_mut::<powdersim_systems::ft4::sampler::Ft4Sampler>()
+    {
+        s.samples.clear();
+        s.next = 0.0;
+    }
+    let (bed_mass, bed_height) = (sim.particle_mass(), sim.bed_top());
     let steps_total = (scenario.time.duration / dt).round() as u64;
     let restart_every = scenario
         .output
@@ -352,7 +381,36 @@ pub fn run(loaded: LoadedScenario, opts: &RunOptions) -> anyhow::Result<Summary>
         .map(|p| p.0.clone())
         .unwrap_or_default();
     let particles_final = w.query::<&Particle>().iter(w).count();
+    let ft4 = match (
+        &scenario.tester,
+        w.get_resource::<powdersim_systems::ft4::sampler::Ft4Sampler>(),
+    ) {
+        (Some(crate::scenario::TesterSpec::Ft4(t)), Some(sampler)) => {
+            let helix = scenario
+                .walls
+                .iter()
+                .find(|x| x.name == t.blade)
+                .and_then(|x| match x.motion {
+                    powdersim_systems::walls::kinematics::Motion::Ft4Helix {
+                        helix_angle, ..
+                    } => Some(helix_angle),
+                    _ => None,
+                })
+                .unwrap_or(5f64.to_radians());
+            let samples = sampler.samples.clone();
+            Some(crate::ft4_report::write_report(
+                &samples,
+                bed_mass,
+                bed_height,
+                t.vessel_diameter,
+                helix,
+                &opts.out,
+            )?)
+        }
+        _ => None,
+    };
     let summary = Summary {
+        ft4,
         scenario: scenario.name.clone(),
         status,
         particles_initial,

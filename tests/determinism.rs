@@ -47,6 +47,7 @@ fn bed(integrator: Integrator) -> powdersim::scenario::Scenario {
         },
         pose: Default::default(),
         motion: Default::default(),
+        after_fill: false,
     });
     s
 }

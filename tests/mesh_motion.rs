@@ -167,6 +167,7 @@ fn settled_bed(meshed: bool) -> (f64, usize) {
             shape: WallShape::Ft4Vessel(Default::default()),
             pose: Default::default(),
             motion: Motion::Fixed,
+            after_fill: false,
         }]
     } else {
         vec![
@@ -180,6 +181,7 @@ fn settled_bed(meshed: bool) -> (f64, usize) {
                 },
                 pose: Default::default(),
                 motion: Motion::Fixed,
+                after_fill: false,
             },
             WallSpec {
                 name: "vessel".into(),
@@ -192,6 +194,7 @@ fn settled_bed(meshed: bool) -> (f64, usize) {
                 },
                 pose: Default::default(),
                 motion: Motion::Fixed,
+                after_fill: false,
             },
         ]
     };
@@ -309,6 +312,7 @@ fn hostile_mesh_files_are_clear_errors() {
             },
             pose: Default::default(),
             motion: Motion::Fixed,
+            after_fill: false,
         });
         let err = Simulation::new(LoadedScenario {
             scenario: s,

@@ -11,14 +11,15 @@
 //! | [`DomainPlugin`] | removal and counting of particles that leave the domain |
 //! | [`LogPlugin`] | the log series (log.csv) |
 //! | [`KinematicsPlugin`] | prescribed motion of wall bodies (FT4 helix, phases, constant) |
+//! | [`Ft4TesterPlugin`] | FT4 blade sampling (height, axial force, torque) for BFE / SE |
 
 mod core;
 mod physics;
 
 pub use core::{CorePlugin, EnabledPlugins};
 pub use physics::{
-    DomainPlugin, GravityPlugin, IntegratorPlugin, KinematicsPlugin, LogPlugin, LsdContactPlugin,
-    SpinPlugin,
+    DomainPlugin, Ft4TesterPlugin, GravityPlugin, IntegratorPlugin, KinematicsPlugin, LogPlugin,
+    LsdContactPlugin, SpinPlugin,
 };
 
 /// Records a plugin's name in [`EnabledPlugins`] (called from each plugin's `build`).

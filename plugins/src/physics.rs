@@ -156,3 +156,28 @@ impl Plugin for KinematicsPlugin {
         );
     }
 }
+
+/// The FT4 rheometer tester: samples the blade's height, force and torque every
+/// `interval` seconds for the flow-energy report.
+#[derive(Clone, Debug)]
+pub struct Ft4TesterPlugin {
+    /// Index of the blade wall body.
+    pub blade: u16,
+    /// Sampling interval, s (thesis: 0.005 s).
+    pub interval: f64,
+}
+
+impl Plugin for Ft4TesterPlugin {
+    fn build(&self, app: &mut App) {
+        use powdersim_systems::ft4::sampler::{sample_ft4_blade, Ft4Sampler};
+        crate::register_plugin_name(app, "ft4_tester");
+        app.insert_resource(Ft4Sampler {
+            blade: self.blade,
+            axis: Vec3::Z,
+            interval: self.interval,
+            next: 0.0,
+            samples: Vec::new(),
+        });
+        app.add_systems(Step, sample_ft4_blade.in_set(StepSet::Statistics));
+    }
+}

@@ -123,6 +123,7 @@ pub(super) fn ft4_walls(material: &str) -> Vec<WallSpec> {
         shape: crate::scenario::WallShape::from(shape),
         pose: Default::default(),
         motion: Default::default(),
+        after_fill: false,
     };
     vec![
         wall(

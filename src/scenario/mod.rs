@@ -156,6 +156,22 @@ pub fn validate(s: &Scenario) -> Vec<String> {
     if !(s.output.log_interval.is_finite() && s.output.log_interval >= 0.0) {
         out.push("output.log_interval: must be ≥ 0 s".into());
     }
+    if let Some(TesterSpec::Ft4(t)) = &s.tester {
+        if !s.walls.iter().any(|w| w.name == t.blade) {
+            let walls: Vec<&str> = s.walls.iter().map(|w| w.name.as_str()).collect();
+            out.push(format!(
+                "tester.Ft4.blade: no wall is called {:?} (walls: {})",
+                t.blade,
+                walls.join(", ")
+            ));
+        }
+        if !(t.sample_interval.is_finite() && t.sample_interval > 0.0) {
+            out.push("tester.Ft4.sample_interval: must be > 0 s (the thesis uses 0.005)".into());
+        }
+        if !(t.vessel_diameter.is_finite() && t.vessel_diameter > 0.0) {
+            out.push("tester.Ft4.vessel_diameter: must be > 0 m".into());
+        }
+    }
     match &s.particles {
         ParticleSource::Fill(f) => {
             if !known(&f.material) {

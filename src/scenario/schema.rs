@@ -45,6 +45,39 @@ pub struct Scenario {
     /// Outputs.
     #[serde(default)]
     pub output: OutputSpec,
+    /// The powder tester whose measurements the run reports, if any.
+    #[serde(default)]
+    pub tester: Option<TesterSpec>,
+}
+
+/// A powder tester driving the run and reporting its measurements.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub enum TesterSpec {
+    /// The FT4 rheometer: the blade (a wall moving along `Ft4Helix`) is sampled and the
+    /// flow energies (BFE on the way down, SE on the way up) reported.
+    Ft4(Ft4Spec),
+}
+
+/// FT4 tester settings.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Ft4Spec {
+    /// Name of the blade wall.
+    pub blade: String,
+    /// Sampling interval, s (thesis: 0.005 s).
+    #[serde(default = "ft4_interval")]
+    pub sample_interval: f64,
+    /// Vessel inner diameter for the conditioned bulk density, m.
+    #[serde(default = "ft4_diameter")]
+    pub vessel_diameter: f64,
+}
+
+fn ft4_interval() -> f64 {
+    0.005
+}
+
+fn ft4_diameter() -> f64 {
+    0.025
 }
 
 /// Explicit values for one material pair.
@@ -149,6 +182,9 @@ pub struct WallSpec {
     /// the body origin.
     #[serde(default)]
     pub motion: powdersim_systems::walls::kinematics::Motion,
+    /// The body enters only after a fill has settled (a blade lowered onto a poured bed).
+    #[serde(default)]
+    pub after_fill: bool,
 }
 
 /// Wall geometry: analytic primitives, a mesh file, or a generated FT4 part.

@@ -52,6 +52,7 @@ pub fn plane(point: Vec3, normal: Vec3) -> WallSpec {
         },
         pose: Default::default(),
         motion: Default::default(),
+        after_fill: false,
     }
 }
 
@@ -95,6 +96,7 @@ pub fn scenario(
             log_interval: 0.0,
             restart_interval: None,
         },
+        tester: None,
     }
 }
 

@@ -5,5 +5,6 @@
 pub mod energy;
 pub mod experiment;
 pub mod lowess;
+pub mod sampler;
 
 pub use energy::{Ft4Error, Ft4Sample, IntervalEnergy, Traverse};

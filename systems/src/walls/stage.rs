@@ -16,13 +16,23 @@ pub fn force_time(time: &SimTime, physics: &PhysicsSettings) -> f64 {
     }
 }
 
+/// While set (during a fill), kinematic bodies hold their pose at t = 0: a blade waits
+/// at its start height until the test begins.
+#[derive(Resource, Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct HoldKinematics(pub bool);
+
 /// Moves every kinematic body to its pose at the force-evaluation time.
 pub fn move_kinematic_bodies(
     time: Res<SimTime>,
     physics: Res<PhysicsSettings>,
+    hold: Option<Res<HoldKinematics>>,
     mut q: Query<(&KinematicMotion, &mut Pose, &mut BodyVelocity)>,
 ) {
-    let t = force_time(&time, &physics);
+    let t = if hold.is_some_and(|h| h.0) {
+        0.0
+    } else {
+        force_time(&time, &physics)
+    };
     for (k, mut pose, mut v) in &mut q {
         let s = state_at(&k.motion, &k.initial, t);
         *pose = s.pose;

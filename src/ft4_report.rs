@@ -1,0 +1,104 @@
+//! The FT4 report of a run: ft4.csv (the sampled series with cumulative energies) and
+//! the flow energies for summary.json, in mm, N, mN·m and mJ (SI inside).
+
+use crate::io::write_atomic;
+use powdersim_systems::ft4::energy::{
+    cumulative_energy, interval_energies, thesis_interval_energies, traverse_energy, Ft4Sample,
+    Traverse,
+};
+use serde::Serialize;
+use std::path::Path;
+
+/// Flow energies and bed figures of an FT4 run.
+#[derive(Clone, Debug, Serialize, PartialEq)]
+#[allow(non_snake_case)]
+pub struct Ft4Report {
+    /// Basic Flowability Energy, physically correct (axial work + torque × angle rotated), mJ.
+    pub bfe_mJ: Option<f64>,
+    /// BFE by the thesis's eq. 3.3/3.5/3.8 (|F|, angle ω Δt cot α), mJ, for comparison.
+    pub bfe_thesis_formula_mJ: Option<f64>,
+    /// Energy of the upward traverse, mJ.
+    pub upward_energy_mJ: Option<f64>,
+    /// Specific Energy = upward energy / bed mass, mJ/g.
+    pub se_mJ_per_g: Option<f64>,
+    /// Bed mass, g.
+    pub bed_mass_g: f64,
+    /// Bed height at the start of the test, mm.
+    pub bed_height_mm: f64,
+    /// Conditioned bulk density, g/ml.
+    pub cbd_g_per_ml: f64,
+    /// Number of samples.
+    pub ft4_samples: usize,
+}
+
+/// Computes the report and writes `out/ft4.csv`.
+pub fn write_report(
+    samples: &[Ft4Sample],
+    bed_mass: f64,
+    bed_height: f64,
+    vessel_diameter: f64,
+    helix_angle: f64,
+    out: &Path,
+) -> anyhow::Result<Ft4Report> {
+    let area = std::f64::consts::PI * 0.25 * vessel_diameter * vessel_diameter;
+    let mut report = Ft4Report {
+        bfe_mJ: None,
+        bfe_thesis_formula_mJ: None,
+        upward_energy_mJ: None,
+        se_mJ_per_g: None,
+        bed_mass_g: 1e3 * bed_mass,
+        bed_height_mm: 1e3 * bed_height,
+        cbd_g_per_ml: if bed_height > 0.0 {
+            1e-3 * bed_mass / (area * bed_height)
+        } else {
+            0.0
+        },
+        ft4_samples: samples.len(),
+    };
+    let mut csv = String::from(
+        "time_s,height_mm,penetration_mm,axial_force_N,force_x_N,force_y_N,force_z_N,force_magnitude_N,\
+         torque_mNm,omega_rad_s,energy_mJ,energy_thesis_formula_mJ\n",
+    );
+    let (mut cum, mut cum_thesis) = (vec![0.0], vec![0.0]);
+    if samples.len() >= 2 {
+        let e = interval_energies(samples)?;
+        let et = thesis_interval_energies(samples, helix_angle)?;
+        let moved = |d: Traverse| {
+            samples.windows(2).any(|w| {
+                matches!(d, Traverse::Down) == (w[1].height < w[0].height)
+                    && w[1].height != w[0].height
+            })
+        };
+        if moved(Traverse::Down) {
+            report.bfe_mJ = Some(1e3 * traverse_energy(samples, &e, Traverse::Down)?);
+            report.bfe_thesis_formula_mJ =
+                Some(1e3 * traverse_energy(samples, &et, Traverse::Down)?);
+        }
+        if moved(Traverse::Up) {
+            let up = traverse_energy(samples, &e, Traverse::Up)?;
+            report.upward_energy_mJ = Some(1e3 * up);
+            report.se_mJ_per_g = (bed_mass > 0.0).then(|| up / bed_mass);
+        }
+        cum.extend(cumulative_energy(&e));
+        cum_thesis.extend(cumulative_energy(&et));
+    }
+    for (k, s) in samples.iter().enumerate() {
+        csv.push_str(&format!(
+            "{:.6},{:.4},{:.4},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{:.6},{:.6e},{:.6e}\n",
+            s.time,
+            1e3 * s.height,
+            1e3 * (bed_height - s.height),
+            s.axial_force,
+            s.force.x,
+            s.force.y,
+            s.force.z,
+            s.force.length(),
+            1e3 * s.torque,
+            s.omega,
+            1e3 * cum.get(k).copied().unwrap_or(0.0),
+            1e3 * cum_thesis.get(k).copied().unwrap_or(0.0),
+        ));
+    }
+    write_atomic(&out.join("ft4.csv"), csv.as_bytes())?;
+    Ok(report)
+}

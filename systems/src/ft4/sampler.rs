@@ -1,0 +1,117 @@
+//! Sampling the FT4 blade during a run: at a fixed interval (thesis: 0.005 s) the
+//! blade's height, axial force, force vector, torque about its axis and angular speed,
+//! as [`Ft4Sample`]s for the energy functions.
+
+use super::energy::Ft4Sample;
+use crate::resources::{PhysicsSettings, SimTime};
+use crate::walls::stage::force_time;
+use crate::walls::{BodyLoad, BodyVelocity, Pose, WallBody};
+use crate::Vec3;
+use bevy_ecs::prelude::*;
+
+/// Which body is the blade, how often it is sampled, and the samples so far.
+#[derive(Resource, Clone, Debug)]
+pub struct Ft4Sampler {
+    /// Index of the blade body.
+    pub blade: u16,
+    /// Unit axis of the vessel (the blade's rotation axis), pointing up.
+    pub axis: Vec3,
+    /// Sampling interval, s.
+    pub interval: f64,
+    /// Time of the next sample, s.
+    pub next: f64,
+    /// Samples.
+    pub samples: Vec<Ft4Sample>,
+}
+
+/// One sample from the blade's pose, velocity and load (the load of the step just taken,
+/// evaluated at `time`).
+pub fn blade_sample(
+    time: f64,
+    axis: Vec3,
+    pose: &Pose,
+    v: &BodyVelocity,
+    load: &BodyLoad,
+) -> Ft4Sample {
+    let spin = v.angular.dot(axis);
+    // resisting the rotation = opposite to the spin's sense
+    let sense = if spin < 0.0 { -1.0 } else { 1.0 };
+    Ft4Sample {
+        time,
+        height: pose.translation.dot(axis),
+        axial_force: load.force.dot(axis),
+        force: load.force,
+        torque: -sense * load.torque.dot(axis),
+        omega: spin.abs(),
+    }
+}
+
+/// Records a blade sample when the interval is due.
+pub fn sample_ft4_blade(
+    time: Res<SimTime>,
+    physics: Res<PhysicsSettings>,
+    mut sampler: ResMut<Ft4Sampler>,
+    q: Query<(&WallBody, &Pose, &BodyVelocity, &BodyLoad)>,
+) {
+    // the load of this step was computed at the force time of the step just taken
+    let t = force_time(
+        &SimTime {
+            t: time.t - time.dt,
+            ..*time
+        },
+        &physics,
+    );
+    if sampler.interval <= 0.0 || t + 0.5 * time.dt < sampler.next {
+        return;
+    }
+    let axis = sampler.axis;
+    if let Some((_, pose, v, load)) = q.iter().find(|(w, ..)| w.index == sampler.blade) {
+        let s = blade_sample(t, axis, pose, v, load);
+        sampler.samples.push(s);
+    }
+    while sampler.next <= t + 0.5 * time.dt {
+        sampler.next += sampler.interval;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn resisting_signs() {
+        // blade going down, turning +z; the powder pushes up and brakes the rotation
+        let pose = Pose {
+            translation: Vec3::new(0.0, 0.0, 0.03),
+            ..Default::default()
+        };
+        let v = BodyVelocity {
+            linear: Vec3::new(0.0, 0.0, -0.0087),
+            angular: Vec3::new(0.0, 0.0, 8.5),
+            origin: Vec3::ZERO,
+        };
+        let load = BodyLoad {
+            force: Vec3::new(0.1, 0.0, 2.0),
+            torque: Vec3::new(0.0, 0.0, -0.003),
+            power: 0.0,
+        };
+        let s = blade_sample(1.0, Vec3::Z, &pose, &v, &load);
+        assert_eq!(
+            (s.height, s.axial_force, s.torque, s.omega),
+            (0.03, 2.0, 0.003, 8.5)
+        );
+        // upward test: the spin reverses, and so does the braking torque
+        let v_up = BodyVelocity {
+            angular: Vec3::new(0.0, 0.0, -8.5),
+            ..v
+        };
+        let load_up = BodyLoad {
+            torque: Vec3::new(0.0, 0.0, 0.003),
+            ..load
+        };
+        assert_eq!(
+            blade_sample(1.0, Vec3::Z, &pose, &v_up, &load_up).torque,
+            0.003
+        );
+    }
+}
