@@ -288,7 +288,7 @@ pub fn wall_geometry(
     let field = format!("{}: walls[{i}] ({}).shape", loaded.path.display(), w.name);
     let mesh = match &w.shape {
         WallShape::Mesh { file, scale } => {
-            let loaded_mesh = read_mesh(&loaded.resolve(file), *scale)
+            let loaded_mesh = read_mesh(loaded.resolve(file), *scale)
                 .map_err(|e| ScenarioError(format!("{field}: {e}")))?;
             for warning in &loaded_mesh.warnings {
                 eprintln!("warning: {field}: {warning}");

@@ -7,7 +7,6 @@ use common::*;
 use powdersim::scenario::DtSpec;
 use powdersim::systems::resources::Integrator;
 use powdersim::systems::restart;
-use powdersim::systems::walls::analytic::AnalyticShape;
 use powdersim::systems::Vec3;
 
 /// 300 particles dropped into a cylinder (with walls, friction and spin).

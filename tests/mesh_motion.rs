@@ -78,6 +78,7 @@ fn plate_scenario(dir: &std::path::Path, speed: f64) -> Scenario {
             linear: Vec3::new(speed, 0.0, 0.0),
             angular: Vec3::ZERO,
         },
+        after_fill: false,
     });
     s
 }

@@ -7,7 +7,6 @@ use powdersim::systems::components::{AngularVelocity, Particle, Position, Veloci
 use powdersim::systems::material::MaterialProps;
 use powdersim::systems::neighbour::RebuildRule;
 use powdersim::systems::resources::Integrator;
-use powdersim::systems::walls::analytic::AnalyticShape;
 use powdersim::systems::Vec3;
 use std::collections::BTreeMap;
 

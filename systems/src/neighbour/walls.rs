@@ -28,9 +28,10 @@ impl WallHistory {
     /// not yet `taken`, marking it taken.
     pub fn take_nearest(&self, n: Vec3, taken: &mut [bool; MAX_WALL_CONTACTS]) -> Vec3 {
         let mut best: Option<(usize, f64)> = None;
-        for k in 0..self.count as usize {
-            let d = self.normal[k].dot(n);
-            if !taken[k] && d > 0.5 && best.is_none_or(|(_, b)| d > b) {
+        let used = self.count as usize;
+        for (k, (normal, t)) in self.normal[..used].iter().zip(&taken[..used]).enumerate() {
+            let d = normal.dot(n);
+            if !t && d > 0.5 && best.is_none_or(|(_, b)| d > b) {
                 best = Some((k, d));
             }
         }
