@@ -32,6 +32,8 @@ pub struct PairList {
     pub couple: Vec<Vec3>,
     /// Normal force magnitude of the step, N (zero when not touching).
     pub normal_force: Vec<f64>,
+    /// Cohesive pull of the step, N (empty unless the cohesion plugin runs).
+    pub cohesion: Vec<f64>,
     /// Transpose: column `j` lists the pair indices where j is the partner.
     pub col_start: Vec<u32>,
     /// Pair indices, grouped by partner.
@@ -104,6 +106,7 @@ impl PairList {
             force: vec![Vec3::ZERO; m],
             moment: vec![Vec3::ZERO; m],
             couple: Vec::new(),
+            cohesion: Vec::new(),
             normal_force: vec![0.0; m],
             col_start: Vec::new(),
             col_pair: Vec::new(),

@@ -66,6 +66,8 @@ pub struct WallList {
     pub body_torque: Vec<Vec3>,
     /// Sum of normal force magnitudes of the step, N.
     pub normal_force: Vec<f64>,
+    /// Cohesive pull of the step, N (empty unless the cohesion plugin runs).
+    pub cohesion: Vec<f64>,
 }
 
 impl WallList {
@@ -137,6 +139,7 @@ impl WallList {
             couple: vec![Vec3::ZERO; m],
             body_torque: vec![Vec3::ZERO; m],
             normal_force: vec![0.0; m],
+            cohesion: Vec::new(),
         }
     }
 
