@@ -85,6 +85,7 @@ fn mesh_wall(file: &std::path::Path) -> WallSpec {
         },
         pose: Default::default(),
         motion: Default::default(),
+        after_fill: false,
     }
 }
 
@@ -367,6 +368,7 @@ fn particle_in_the_vessel_corner_is_held_by_two_contacts() {
         shape: WallShape::Ft4Vessel(Default::default()),
         pose: PoseSpec::default(),
         motion: Motion::Fixed,
+        after_fill: false,
     };
     let (xm, xem) = corner_run(vec![vessel], facet_r, phi, false);
     // the analytic pair, the cylinder through the facet's mid-line
@@ -383,6 +385,7 @@ fn particle_in_the_vessel_corner_is_held_by_two_contacts() {
         },
         pose: PoseSpec::default(),
         motion: Motion::Fixed,
+        after_fill: false,
     };
     let (xa, xea) = corner_run(vec![floor, cyl], facet_r, phi, true);
     let (dm, da) = ((xm - xem).length(), (xa - xea).length());

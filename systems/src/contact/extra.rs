@@ -17,7 +17,13 @@ const ROWS_PER_TASK: usize = 128;
 
 /// Adds the cohesive pull to every candidate pair within its cohesive zone, and to
 /// particle–wall contacts with the wall material's `kc,n`, `σc0`, `σc1`.
-pub fn cohesion_pass(store: &ParticleStore, pairs: &mut PairList, walls_list: &mut WallList, walls: &WallStore, table: &PairTable) {
+pub fn cohesion_pass(
+    store: &ParticleStore,
+    pairs: &mut PairList,
+    walls_list: &mut WallList,
+    walls: &WallStore,
+    table: &PairTable,
+) {
     if pairs.cohesion.len() != pairs.len() {
         pairs.cohesion = vec![0.0; pairs.len()];
     }
@@ -25,94 +31,152 @@ pub fn cohesion_pass(store: &ParticleStore, pairs: &mut PairList, walls_list: &m
     let (row_start, partner) = (&pairs.row_start, &pairs.partner);
     let force = DisjointSlice::new(&mut pairs.force);
     let cohesion = DisjointSlice::new(&mut pairs.cohesion);
-    (0..rows.div_ceil(ROWS_PER_TASK)).into_par_iter().for_each(|t| {
-        for i in t * ROWS_PER_TASK..((t + 1) * ROWS_PER_TASK).min(rows) {
-            let (xi, ri, mi) = (store.pos[i], store.radius[i], store.material[i]);
-            let zi = table.cohesive_zone(mi, ri);
-            for k in row_start[i] as usize..row_start[i + 1] as usize {
-                let j = partner[k] as usize;
-                let kc = table.get(mi, store.material[j]).kc_n;
-                let d = store.pos[j] - xi;
-                let dist = d.length();
-                let zone = zi + table.cohesive_zone(store.material[j], store.radius[j]);
-                let pull = if kc != 0.0 && dist > 0.0 { cohesive_pull(kc, ri + store.radius[j] - dist, zone) } else { 0.0 };
-                // SAFETY: pair k belongs to row i, which only this task visits.
-                unsafe {
-                    cohesion.write(k, pull);
-                    if pull > 0.0 {
-                        *force.get_mut(k) += pull * (d / dist);
+    (0..rows.div_ceil(ROWS_PER_TASK))
+        .into_par_iter()
+        .for_each(|t| {
+            for i in t * ROWS_PER_TASK..((t + 1) * ROWS_PER_TASK).min(rows) {
+                let (xi, ri, mi) = (store.pos[i], store.radius[i], store.material[i]);
+                let zi = table.cohesive_zone(mi, ri);
+                for k in row_start[i] as usize..row_start[i + 1] as usize {
+                    let j = partner[k] as usize;
+                    let kc = table.get(mi, store.material[j]).kc_n;
+                    let d = store.pos[j] - xi;
+                    let dist = d.length();
+                    let zone = zi + table.cohesive_zone(store.material[j], store.radius[j]);
+                    let pull = if kc != 0.0 && dist > 0.0 {
+                        cohesive_pull(kc, ri + store.radius[j] - dist, zone)
+                    } else {
+                        0.0
+                    };
+                    // SAFETY: pair k belongs to row i, which only this task visits.
+                    unsafe {
+                        cohesion.write(k, pull);
+                        if pull > 0.0 {
+                            *force.get_mut(k) += pull * (d / dist);
+                        }
                     }
                 }
             }
-        }
-    });
+        });
     if walls_list.cohesion.len() != walls_list.len() {
         walls_list.cohesion = vec![0.0; walls_list.len()];
     }
-    let WallList { particle, wall, force, body_torque, cohesion, .. } = walls_list;
-    (&*particle, &*wall, force, body_torque, cohesion).into_par_iter().with_min_len(128).for_each_init(
-        || (WallScratch::default(), Vec::<WallHit>::new()),
-        |(scratch, hits), (&i, &w, f, bt, c)| {
-            let (i, w) = (i as usize, w as usize);
-            let wm = walls.material[w];
-            let kc = table.get(wm, wm).kc_n;
-            *c = 0.0;
-            if kc == 0.0 {
-                return;
-            }
-            let zone = table.cohesive_zone(wm, store.radius[i]);
-            sphere_wall_hits(&walls.geometry[w], store.pos[i], store.radius[i], zone, scratch, hits);
-            let origin = walls.velocity[w].origin;
-            for h in hits.iter() {
-                let pull = cohesive_pull(kc, h.overlap, zone);
-                *f += pull * h.normal;
-                *bt += (h.point - origin).cross(-pull * h.normal);
-                *c += pull;
-            }
-        },
-    );
+    let WallList {
+        particle,
+        wall,
+        force,
+        body_torque,
+        cohesion,
+        ..
+    } = walls_list;
+    (&*particle, &*wall, force, body_torque, cohesion)
+        .into_par_iter()
+        .with_min_len(128)
+        .for_each_init(
+            || (WallScratch::default(), Vec::<WallHit>::new()),
+            |(scratch, hits), (&i, &w, f, bt, c)| {
+                let (i, w) = (i as usize, w as usize);
+                let wm = walls.material[w];
+                let kc = table.get(wm, wm).kc_n;
+                *c = 0.0;
+                if kc == 0.0 {
+                    return;
+                }
+                let zone = table.cohesive_zone(wm, store.radius[i]);
+                sphere_wall_hits(
+                    &walls.geometry[w],
+                    store.pos[i],
+                    store.radius[i],
+                    zone,
+                    scratch,
+                    hits,
+                );
+                let origin = walls.velocity[w].origin;
+                for h in hits.iter() {
+                    let pull = cohesive_pull(kc, h.overlap, zone);
+                    *f += pull * h.normal;
+                    *bt += (h.point - origin).cross(-pull * h.normal);
+                    *c += pull;
+                }
+            },
+        );
 }
 
 /// Sets the rolling-resistance couple of every touching pair and wall contact.
-pub fn rolling_pass(store: &ParticleStore, pairs: &mut PairList, walls_list: &mut WallList, walls: &WallStore, table: &PairTable, dt: f64) {
+pub fn rolling_pass(
+    store: &ParticleStore,
+    pairs: &mut PairList,
+    walls_list: &mut WallList,
+    walls: &WallStore,
+    table: &PairTable,
+    dt: f64,
+) {
     if pairs.couple.len() != pairs.len() {
         pairs.enable_couples();
     }
     let rows = pairs.rows();
-    let (row_start, partner, touching, normal_force) = (&pairs.row_start, &pairs.partner, &pairs.touching, &pairs.normal_force);
+    let (row_start, partner, touching, normal_force) = (
+        &pairs.row_start,
+        &pairs.partner,
+        &pairs.touching,
+        &pairs.normal_force,
+    );
     let cohesion = (pairs.cohesion.len() == pairs.len()).then_some(&pairs.cohesion);
     let couple = DisjointSlice::new(&mut pairs.couple);
-    (0..rows.div_ceil(ROWS_PER_TASK)).into_par_iter().for_each(|t| {
-        for i in t * ROWS_PER_TASK..((t + 1) * ROWS_PER_TASK).min(rows) {
-            for k in row_start[i] as usize..row_start[i + 1] as usize {
-                let j = partner[k] as usize;
-                let c = if touching[k] {
-                    let p = table.get(store.material[i], store.material[j]);
-                    let fc = cohesion.map_or(0.0, |c| c[k]);
-                    let moment = reduced_radius(store.radius[i], store.radius[j]) * (p.mu_r * normal_force[k] + p.muc_r * fc);
-                    rolling_couple(moment, store.omega[i] - store.omega[j], store.inv_inertia[i] + store.inv_inertia[j], dt)
-                } else {
-                    Vec3::ZERO
-                };
-                // SAFETY: pair k belongs to row i, which only this task visits.
-                unsafe { couple.write(k, c) };
+    (0..rows.div_ceil(ROWS_PER_TASK))
+        .into_par_iter()
+        .for_each(|t| {
+            for i in t * ROWS_PER_TASK..((t + 1) * ROWS_PER_TASK).min(rows) {
+                for k in row_start[i] as usize..row_start[i + 1] as usize {
+                    let j = partner[k] as usize;
+                    let c = if touching[k] {
+                        let p = table.get(store.material[i], store.material[j]);
+                        let fc = cohesion.map_or(0.0, |c| c[k]);
+                        let moment = reduced_radius(store.radius[i], store.radius[j])
+                            * (p.mu_r * normal_force[k] + p.muc_r * fc);
+                        rolling_couple(
+                            moment,
+                            store.omega[i] - store.omega[j],
+                            store.inv_inertia[i] + store.inv_inertia[j],
+                            dt,
+                        )
+                    } else {
+                        Vec3::ZERO
+                    };
+                    // SAFETY: pair k belongs to row i, which only this task visits.
+                    unsafe { couple.write(k, c) };
+                }
             }
-        }
-    });
+        });
     let has_cohesion = walls_list.cohesion.len() == walls_list.len();
-    let WallList { particle, wall, history, normal_force, couple, cohesion, .. } = walls_list;
+    let WallList {
+        particle,
+        wall,
+        history,
+        normal_force,
+        couple,
+        cohesion,
+        ..
+    } = walls_list;
     let cohesion = &*cohesion;
-    (&*particle, &*wall, &*history, &*normal_force, couple).into_par_iter().enumerate().with_min_len(256).for_each(
-        |(k, (&i, &w, h, &nf, cp))| {
+    (&*particle, &*wall, &*history, &*normal_force, couple)
+        .into_par_iter()
+        .enumerate()
+        .with_min_len(256)
+        .for_each(|(k, (&i, &w, h, &nf, cp))| {
             let (i, w) = (i as usize, w as usize);
             *cp = if h.count > 0 {
                 let p = table.get(store.material[i], walls.material[w]);
                 let fc = if has_cohesion { cohesion[k] } else { 0.0 };
                 let moment = store.radius[i] * (p.mu_r * nf + p.muc_r * fc);
-                rolling_couple(moment, store.omega[i] - walls.velocity[w].angular, store.inv_inertia[i], dt)
+                rolling_couple(
+                    moment,
+                    store.omega[i] - walls.velocity[w].angular,
+                    store.inv_inertia[i],
+                    dt,
+                )
             } else {
                 Vec3::ZERO
             };
-        },
-    );
+        });
 }

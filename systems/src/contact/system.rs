@@ -79,7 +79,12 @@ pub fn write_back_body_loads(walls: Res<WallStore>, mut q: Query<(&WallBody, &mu
 }
 
 /// Cohesion (eq. 1.19–1.20) on pairs and wall contacts within their cohesive zone.
-pub fn cohesion_contacts(store: Res<ParticleStore>, mut lists: ResMut<ContactLists>, walls: Res<WallStore>, table: Res<PairTable>) {
+pub fn cohesion_contacts(
+    store: Res<ParticleStore>,
+    mut lists: ResMut<ContactLists>,
+    walls: Res<WallStore>,
+    table: Res<PairTable>,
+) {
     let lists = &mut *lists;
     super::extra::cohesion_pass(&store, &mut lists.pairs, &mut lists.walls, &walls, &table);
 }
@@ -95,5 +100,12 @@ pub fn rolling_resistance(
 ) {
     let lists = &mut *lists;
     let dt = if priming.0 { 0.0 } else { time.dt };
-    super::extra::rolling_pass(&store, &mut lists.pairs, &mut lists.walls, &walls, &table, dt);
+    super::extra::rolling_pass(
+        &store,
+        &mut lists.pairs,
+        &mut lists.walls,
+        &walls,
+        &table,
+        dt,
+    );
 }
