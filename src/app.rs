@@ -105,6 +105,7 @@ pub fn build(loaded: &LoadedScenario) -> Result<BuiltApp, ScenarioError> {
         integrator: s.physics.integrator,
         spin: s.physics.spin,
         clamp_normal_tension: s.physics.clamp_normal_tension,
+        cohesion: false,
     };
     app.add_plugins(CorePlugin {
         dt,
@@ -122,6 +123,12 @@ pub fn build(loaded: &LoadedScenario) -> Result<BuiltApp, ScenarioError> {
         app.add_plugins(GravityPlugin { g });
     }
     app.add_plugins(LsdContactPlugin);
+    if s.physics.cohesion {
+        app.add_plugins(CohesionPlugin);
+    }
+    if s.physics.rolling_resistance {
+        app.add_plugins(RollingResistancePlugin);
+    }
     app.add_plugins(IntegratorPlugin {
         integrator: s.physics.integrator,
     });

@@ -87,6 +87,8 @@ pub fn bench_scenario(n: usize, seed: u64, blade: bool) -> Scenario {
             spin: true,
             integrator: Integrator::Gfx,
             clamp_normal_tension: false,
+            rolling_resistance: false,
+            cohesion: false,
         },
         time: TimeSpec {
             duration: 0.0,

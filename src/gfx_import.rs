@@ -177,6 +177,8 @@ pub fn import(
             spin: c.spin,
             integrator: Integrator::Gfx,
             clamp_normal_tension: false,
+            rolling_resistance: c.rolling,
+            cohesion: c.cohesion,
         },
         time: TimeSpec {
             duration: c.duration,

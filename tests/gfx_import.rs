@@ -70,10 +70,9 @@ fn appendix_control_values_match_a1() {
     assert!(close(s.output.log_interval, 0.02));
     assert_eq!(s.output.restart_interval, Some(1.0));
     assert_eq!(s.walls.len(), 2);
-    assert!(imp
-        .unsupported
-        .iter()
-        .any(|u| u.contains("rolling friction")));
+    // A.1: rolling friction T, cohesive forces F, now mapped onto the plugins
+    assert!(s.physics.rolling_resistance);
+    assert!(!s.physics.cohesion);
     assert!(imp.unsupported.iter().any(|u| u.contains("bond")));
     assert!(imp.warnings.iter().any(|w| w.contains("muc_r")));
 }
@@ -83,7 +82,7 @@ fn ron_output_round_trips_and_validates() {
     let imp = appendix();
     let text = imp.to_ron();
     assert!(text.starts_with("//"));
-    assert!(text.contains("rolling-resistance plugin"));
+    assert!(text.contains("rolling_resistance: true"));
     let back = scenario::parse(&text, Path::new("scenario.ron")).unwrap();
     assert_eq!(back, imp.scenario);
     assert_eq!(scenario::validate(&back), Vec::<String>::new());

@@ -10,6 +10,8 @@
 //! | [`SpinPlugin`] | integration of particle spin (left out: particles do not rotate) |
 //! | [`DomainPlugin`] | removal and counting of particles that leave the domain |
 //! | [`LogPlugin`] | the log series (log.csv) |
+//! | [`RollingResistancePlugin`] | rolling resistance μr (and μr,c while cohesive) |
+//! | [`CohesionPlugin`] | linear cohesion across the cohesive zones |
 //! | [`KinematicsPlugin`] | prescribed motion of wall bodies (FT4 helix, phases, constant) |
 //! | [`Ft4TesterPlugin`] | FT4 blade sampling (height, axial force, torque) for BFE / SE |
 
@@ -18,8 +20,9 @@ mod physics;
 
 pub use core::{CorePlugin, EnabledPlugins};
 pub use physics::{
-    DomainPlugin, Ft4TesterPlugin, GravityPlugin, IntegratorPlugin, KinematicsPlugin, LogPlugin,
-    LsdContactPlugin, SpinPlugin,
+    CohesionEnabled, CohesionPlugin, DomainPlugin, Ft4TesterPlugin, GravityPlugin,
+    IntegratorPlugin, KinematicsPlugin, LogPlugin, LsdContactPlugin, RollingResistancePlugin,
+    SpinPlugin,
 };
 
 /// Records a plugin's name in [`EnabledPlugins`] (called from each plugin's `build`).

@@ -181,3 +181,46 @@ impl Plugin for Ft4TesterPlugin {
         app.add_systems(Step, sample_ft4_blade.in_set(StepSet::Statistics));
     }
 }
+
+/// Rolling resistance (eq. 1.22–1.23) on pair and wall contacts, after the LSD pass and
+/// after cohesion (it uses the cohesive pull for μr,c).
+#[derive(Clone, Debug, Default)]
+pub struct RollingResistancePlugin;
+
+impl Plugin for RollingResistancePlugin {
+    fn build(&self, app: &mut App) {
+        use powdersim_systems::contact::system::{cohesion_contacts, rolling_resistance};
+        crate::register_plugin_name(app, "rolling_resistance");
+        let after_cohesion = app.world().contains_resource::<CohesionEnabled>();
+        if after_cohesion {
+            app.add_systems(
+                Step,
+                rolling_resistance
+                    .after(cohesion_contacts)
+                    .in_set(ContactStage::Extra),
+            );
+        } else {
+            app.add_systems(Step, rolling_resistance.in_set(ContactStage::Extra));
+        }
+    }
+}
+
+/// Marks that the cohesion plugin is in the app (the neighbour search then reaches
+/// across the cohesive zones).
+#[derive(bevy_ecs::prelude::Resource, Clone, Copy, Debug, Default)]
+pub struct CohesionEnabled;
+
+/// Linear cohesion (eq. 1.19–1.20) across each pair's cohesive zone and to walls with
+/// the wall material's values. Add it before [`RollingResistancePlugin`].
+#[derive(Clone, Debug, Default)]
+pub struct CohesionPlugin;
+
+impl Plugin for CohesionPlugin {
+    fn build(&self, app: &mut App) {
+        use powdersim_systems::contact::system::cohesion_contacts;
+        crate::register_plugin_name(app, "cohesion");
+        app.insert_resource(CohesionEnabled);
+        app.world_mut().resource_mut::<PhysicsSettings>().cohesion = true;
+        app.add_systems(Step, cohesion_contacts.in_set(ContactStage::Extra));
+    }
+}

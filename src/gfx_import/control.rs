@@ -26,6 +26,10 @@ pub struct GfxGroup {
 pub struct ControlFile {
     /// Particle spin enabled.
     pub spin: bool,
+    /// Rolling friction enabled (→ `physics.rolling_resistance`).
+    pub rolling: bool,
+    /// Cohesive forces enabled (→ `physics.cohesion`).
+    pub cohesion: bool,
     /// Gravity, m/s².
     pub gravity: [f64; 3],
     /// Bounding box source: 1 = geometry file, 2 = the limits below.
@@ -73,20 +77,14 @@ pub struct ControlFile {
 }
 
 /// The switches of section 2.1 after the contact model, in file order: (name, the plugin
-/// that will take it or why it is unsupported). Rolling friction and cohesion are always
-/// reported; the others only when on.
+/// that will take it or why it is unsupported; empty for the supported ones), reported
+/// when on.
 const SWITCHES: [(&str, &str); 10] = [
     ("2D computation", "unsupported (powdersim is 3D only)"),
     ("particle clustering", "unsupported (no clustering plugin)"),
     ("particle spin", ""),
-    (
-        "rolling friction",
-        "not applied yet: the rolling-resistance plugin (DESIGN.md §5, eq. 1.22–1.23) will take it; materials keep mu_r (set mu_r = 0 if the switch is F)",
-    ),
-    (
-        "cohesive forces",
-        "not applied yet: the cohesion plugin (DESIGN.md §5, eq. 1.19–1.20) will take it; materials keep kc_n, sigma_c0, sigma_c1, muc_r, so with the switch F keep that plugin off (or set kc_n = 0)",
-    ),
+    ("rolling friction", ""),
+    ("cohesive forces", ""),
     ("particle bonding", "unsupported (no bond plugin)"),
     ("fluid damping", "unsupported (no fluid plugin)"),
     ("fluid buoyancy", "unsupported (no fluid plugin)"),
@@ -112,6 +110,7 @@ pub fn parse_control_in(text: &str, file: &str) -> Result<ControlFile, GfxError>
         ));
     }
     let mut spin = true;
+    let (mut rolling, mut cohesion) = (false, false);
     for (name, note) in SWITCHES {
         let (l, on) = r.flag(&format!("`{name} enabled` (T/F)"))?;
         match name {
@@ -122,10 +121,8 @@ pub fn parse_control_in(text: &str, file: &str) -> Result<ControlFile, GfxError>
                     "particle interaction disabled (F) is not supported; set it to T".into(),
                 ))
             }
-            "rolling friction" | "cohesive forces" => {
-                let v = if on { "T" } else { "F" };
-                unsupported.push(format!("{file}:{l}: {name} enabled = {v}: {note}"))
-            }
+            "rolling friction" => rolling = on,
+            "cohesive forces" => cohesion = on,
             _ if on && !note.is_empty() => {
                 unsupported.push(format!("{file}:{l}: {name} enabled = T: {note}"))
             }
@@ -250,6 +247,8 @@ pub fn parse_control_in(text: &str, file: &str) -> Result<ControlFile, GfxError>
     read_export_tail(&mut r, &mut unsupported, &mut warnings);
     Ok(ControlFile {
         spin,
+        rolling,
+        cohesion,
         gravity: arr3(&g),
         box_source,
         box_limits,

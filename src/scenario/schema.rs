@@ -104,6 +104,10 @@ pub struct PhysicsSpec {
     pub integrator: Integrator,
     /// Clamp the damped normal force at zero (no attraction at the end of a collision).
     pub clamp_normal_tension: bool,
+    /// Rolling resistance (GFX "rolling friction enabled"; materials' mu_r, muc_r).
+    pub rolling_resistance: bool,
+    /// Linear cohesion (GFX "cohesive forces enabled"; materials' kc_n, sigma_c0/1).
+    pub cohesion: bool,
 }
 
 impl Default for PhysicsSpec {
@@ -113,6 +117,8 @@ impl Default for PhysicsSpec {
             spin: true,
             integrator: Integrator::Gfx,
             clamp_normal_tension: false,
+            rolling_resistance: false,
+            cohesion: false,
         }
     }
 }

@@ -55,6 +55,8 @@ pub struct PhysicsSettings {
     pub spin: bool,
     /// Clamp the damped normal force at zero so it never turns attractive.
     pub clamp_normal_tension: bool,
+    /// Whether cohesion acts (the neighbour search then reaches across cohesive zones).
+    pub cohesion: bool,
 }
 
 impl Default for PhysicsSettings {
@@ -63,6 +65,7 @@ impl Default for PhysicsSettings {
             integrator: Integrator::Gfx,
             spin: true,
             clamp_normal_tension: false,
+            cohesion: false,
         }
     }
 }

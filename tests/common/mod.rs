@@ -79,6 +79,8 @@ pub fn scenario(
             spin: true,
             integrator,
             clamp_normal_tension: false,
+            rolling_resistance: false,
+            cohesion: false,
         },
         time: TimeSpec { duration: 0.0, dt },
         neighbour: NeighbourSpec {

@@ -99,6 +99,9 @@ pub fn rolling_resistance(
     priming: Res<Priming>,
 ) {
     let lists = &mut *lists;
+    // Under Verlet the force stage sees the predicted spin ω + h α: the couple is still
+    // capped with the full step, which keeps a rolling sphere's stop exact but lets a
+    // resting one creep (README, issue 4 note); gfx is exact at rest.
     let dt = if priming.0 { 0.0 } else { time.dt };
     super::extra::rolling_pass(
         &store,

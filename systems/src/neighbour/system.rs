@@ -31,8 +31,13 @@ pub struct ContactLists {
 }
 
 /// Per-particle extra interaction range (cohesive zone) for the search, m.
-pub fn search_reach(table: &PairTable, material: &[u16], radius: &[f64]) -> Vec<f64> {
-    if !table.any_cohesion() {
+pub fn search_reach(
+    table: &PairTable,
+    material: &[u16],
+    radius: &[f64],
+    cohesion: bool,
+) -> Vec<f64> {
+    if !cohesion || !table.any_cohesion() {
         return vec![0.0; radius.len()];
     }
     material
@@ -123,6 +128,7 @@ pub fn refresh_store_and_lists(
     gravity: Option<Res<crate::resources::Gravity>>,
     domain: Res<crate::resources::Domain>,
     mut escaped: ResMut<crate::checks::Escaped>,
+    physics: Res<crate::resources::PhysicsSettings>,
 ) {
     let g = gravity.map(|g| g.0).unwrap_or(Vec3::ZERO);
     escaped.0.clear();
@@ -191,6 +197,7 @@ pub fn refresh_store_and_lists(
     rebuild(
         &mut particles,
         &settings,
+        physics.cohesion,
         &table,
         &walls,
         &mut store,
@@ -201,9 +208,11 @@ pub fn refresh_store_and_lists(
 
 /// Rebuilds the store order (sorted by cell) and both candidate lists from the ECS
 /// state, carrying the contact history of persisting contacts over.
+#[allow(clippy::too_many_arguments)]
 pub fn rebuild(
     particles: &mut ParticleStateQuery,
     settings: &NeighbourSettings,
+    cohesion: bool,
     table: &PairTable,
     walls: &WallStore,
     store: &mut ParticleStore,
@@ -239,7 +248,7 @@ pub fn rebuild(
     let ids: Vec<u64> = rows.iter().map(|r| r.id).collect();
     let radii: Vec<f64> = rows.iter().map(|r| r.r).collect();
     let mats: Vec<u16> = rows.iter().map(|r| r.mat).collect();
-    let reach_unsorted = search_reach(table, &mats, &radii);
+    let reach_unsorted = search_reach(table, &mats, &radii, cohesion);
     let rmax = radii.iter().copied().fold(0.0, f64::max);
     let emax = reach_unsorted.iter().copied().fold(0.0, f64::max);
     let mut grid = CellGrid::covering(&pos, 2.0 * (rmax + emax) + settings.skin);
@@ -286,10 +295,26 @@ pub fn rebuild(
     let mut pairs = PairList::build(&grid, &store.pos, &store.radius, &reach, settings.skin);
     pairs.carry_history_from(&lists.pairs, &old_slot);
     pairs.compute_damping(&store.inv_mass, &store.material, table);
+    // walls: the larger of the particle's and the wall material's cohesive zone
+    let wall_reach: Vec<f64> = if cohesion && table.any_cohesion() {
+        reach
+            .iter()
+            .zip(&store.radius)
+            .map(|(&e, &r)| {
+                walls
+                    .material
+                    .iter()
+                    .map(|&m| table.cohesive_zone(m, r))
+                    .fold(e, f64::max)
+            })
+            .collect()
+    } else {
+        reach.clone()
+    };
     let mut wall_list = WallList::build(
         &store.pos,
         &store.radius,
-        &reach,
+        &wall_reach,
         settings.skin,
         &walls.geometry,
     );
