@@ -24,6 +24,10 @@ pub struct BenchOptions {
     pub seed: u64,
     /// Add the FT4 blade (meshed), settled into the bed and turning down its helix.
     pub blade: bool,
+    /// Switch rolling resistance on (the thesis's μr = 0.2).
+    pub rolling: bool,
+    /// Switch cohesion on (the thesis's strongest: kc,n = −1000 N/m, σc1 = 0.03).
+    pub cohesion: bool,
 }
 
 /// One bench measurement.
@@ -217,6 +221,17 @@ pub fn settled_bed(n: usize, seed: u64, blade: bool, progress: bool) -> anyhow::
 pub fn bench(opts: &BenchOptions, progress: bool) -> anyhow::Result<BenchResult> {
     let bed = settled_bed(opts.particles, opts.seed, opts.blade, progress)?;
     let mut s = bench_scenario(opts.particles, opts.seed, opts.blade);
+    for m in s.materials.values_mut() {
+        if opts.rolling {
+            m.mu_r = 0.2;
+        }
+        if opts.cohesion {
+            m.kc_n = -1000.0;
+            m.sigma_c1 = 0.03;
+        }
+    }
+    s.physics.rolling_resistance = opts.rolling;
+    s.physics.cohesion = opts.cohesion;
     if let Some(b) = s.walls.iter_mut().find(|w| w.name == "blade") {
         b.motion = Motion::Ft4Helix {
             tip_speed: 0.1,

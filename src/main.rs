@@ -68,6 +68,12 @@ enum Command {
         /// Add the meshed FT4 blade, settled into the bed and turning down its helix.
         #[arg(long)]
         blade: bool,
+        /// Switch rolling resistance on (μr = 0.2).
+        #[arg(long)]
+        rolling: bool,
+        /// Switch cohesion on (kc,n = −1000 N/m, σc1 = 0.03).
+        #[arg(long)]
+        cohesion: bool,
     },
     /// Convert GFX Material.in (and Control.in) into a scenario, printed as RON on stdout.
     ImportGfx {
@@ -219,12 +225,16 @@ fn real_main(cli: Cli) -> anyhow::Result<ExitCode> {
             seconds,
             json,
             blade,
+            rolling,
+            cohesion,
         } => {
             let opts = powdersim::bench::BenchOptions {
                 particles,
                 seconds,
                 seed: 1,
                 blade,
+                rolling,
+                cohesion,
             };
             let r = with_pool(threads, || powdersim::bench::bench(&opts, !json))??;
             if json {
