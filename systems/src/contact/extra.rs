@@ -15,6 +15,8 @@ use rayon::prelude::*;
 /// Rows per parallel task (fixed, so results do not depend on the thread count).
 const ROWS_PER_TASK: usize = 128;
 
+// `k` indexes both the pair arrays and the disjoint writes.
+#[allow(clippy::needless_range_loop)]
 /// Adds the cohesive pull to every candidate pair within its cohesive zone, and to
 /// particle–wall contacts with the wall material's `kc,n`, `σc0`, `σc1`.
 pub fn cohesion_pass(
