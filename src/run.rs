@@ -458,7 +458,7 @@ impl LogWriter {
         let mut file = std::io::BufWriter::new(f);
         writeln!(
             file,
-            "time_s,particles,contacts,mean_overlap_over_diameter,max_overlap_over_diameter,mean_speed_m_s,mean_spin_rad_s,kinetic_energy_J"
+            "time_s,particles,particles_lost,contacts,mean_overlap_over_diameter,max_overlap_over_diameter,mean_speed_m_s,mean_spin_rad_s,kinetic_energy_J"
         )?;
         Ok(LogWriter {
             file,
@@ -471,9 +471,10 @@ impl LogWriter {
         for r in rows {
             writeln!(
                 self.file,
-                "{:.6},{},{},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e}",
+                "{:.6},{},{},{},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e}",
                 r.time,
                 r.particles,
+                r.particles_lost,
                 r.contacts,
                 r.mean_overlap_ratio,
                 r.max_overlap_ratio,

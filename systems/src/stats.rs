@@ -15,6 +15,8 @@ pub struct LogRow {
     pub time: f64,
     /// Particles in the domain.
     pub particles: usize,
+    /// Particles that have left the domain so far.
+    pub particles_lost: u64,
     /// Contacts (touching pairs and wall contacts).
     pub contacts: usize,
     /// Mean overlap / (Ri + Rj) over touching pairs.
@@ -88,6 +90,7 @@ pub fn log_row(
     LogRow {
         time,
         particles: n,
+        particles_lost: 0,
         contacts,
         mean_overlap_ratio: mean_ov,
         max_overlap_ratio: max_ov,
@@ -104,11 +107,13 @@ pub fn sample_log(
     lists: Res<ContactLists>,
     q: Query<(&Mass, &Radius, &Velocity, &AngularVelocity)>,
     mut log: ResMut<LogSeries>,
+    counters: Res<crate::resources::Counters>,
 ) {
     if log.interval <= 0.0 || time.t + 0.5 * time.dt < log.next {
         return;
     }
-    let row = log_row(time.t, &store, &lists, &q);
+    let mut row = log_row(time.t, &store, &lists, &q);
+    row.particles_lost = counters.particles_lost;
     log.rows.push(row);
     log.next += log.interval;
     while log.next <= time.t {

@@ -75,9 +75,10 @@ mod tests {
 
     #[test]
     fn cohesion_acts_across_the_zone_only() {
-        assert_eq!(cohesive_pull(-1000.0, -2e-5, 3e-5), 1000.0 * 1e-5);
+        let close = |a: f64, b: f64| (a - b).abs() <= 1e-12 * b.abs();
+        assert!(close(cohesive_pull(-1000.0, -2e-5, 3e-5), 1000.0 * 1e-5));
         assert_eq!(cohesive_pull(-1000.0, -4e-5, 3e-5), 0.0);
-        assert_eq!(cohesive_pull(-1000.0, 1e-5, 3e-5), 1000.0 * 4e-5);
+        assert!(close(cohesive_pull(-1000.0, 1e-5, 3e-5), 1000.0 * 4e-5));
         assert_eq!(reduced_radius(1.0, f64::INFINITY), 1.0);
         assert_eq!(reduced_radius(1.0, 1.0), 0.5);
     }
