@@ -6,7 +6,6 @@ use crate::scenario::*;
 use powdersim_systems::fill::{FillRegion, RadiusDistribution};
 use powdersim_systems::material::MaterialProps;
 use powdersim_systems::neighbour::RebuildRule;
-use powdersim_systems::resources::Integrator;
 use powdersim_systems::walls::kinematics::{HelixDirection, Motion};
 use powdersim_systems::Vec3;
 use serde::Serialize;
@@ -86,14 +85,8 @@ pub fn bench_scenario(n: usize, seed: u64, blade: bool) -> Scenario {
         seed,
         materials,
         pairs: vec![],
-        physics: PhysicsSpec {
-            gravity: Some(Vec3::new(0.0, 0.0, -9.81)),
-            spin: true,
-            integrator: Integrator::Gfx,
-            clamp_normal_tension: false,
-            rolling_resistance: false,
-            cohesion: false,
-        },
+        // gravity, spin on, gfx; rolling and cohesion are switched by the bench flags
+        physics: PhysicsSpec::default(),
         time: TimeSpec {
             duration: 0.0,
             dt: DtSpec::Fixed(2e-6),
