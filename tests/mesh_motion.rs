@@ -147,6 +147,10 @@ fn check_warns_about_a_body_moving_too_far_per_step() {
 
 /// Mean particle height and count after pouring 400 particles into the FT4 vessel.
 fn settled_bed(meshed: bool) -> (f64, usize) {
+    settled_bed_seeded(meshed, 1)
+}
+
+fn settled_bed_seeded(meshed: bool, seed: u64) -> (f64, usize) {
     let m = material(2500.0, 1e5, 0.3, 0.5);
     let mut s = scenario(
         m.clone(),
@@ -161,6 +165,7 @@ fn settled_bed(meshed: bool) -> (f64, usize) {
         min: Vec3::new(-0.02, -0.02, -0.01),
         max: Vec3::new(0.02, 0.02, 0.1),
     };
+    s.seed = seed;
     s.walls = if meshed {
         vec![WallSpec {
             name: "vessel".into(),
@@ -247,7 +252,10 @@ fn meshed_and_analytic_vessel_hold_the_same_bed() {
     let (analytic, n_a) = settled_bed(false);
     let (meshed, n_m) = settled_bed(true);
     // Faceting: the 96-gon's area is 0.07 % below the circle's, so the meshed bed stands
-    // 0.07 % higher; the random packing of two runs differs by about 1 %. Tolerance 3 %.
+    // 0.07 % higher; that is far below the packing noise of a 400-particle pour (fills
+    // from seeds 2–4 differ from seed 1 by −1.9, −1.5 and −4.1 %, measured by
+    // `packing_noise_between_fill_seeds`), so the tolerance is that noise, 5 %: the test
+    // catches a vessel that leaks or holds the bed wrongly, not the faceting itself.
     let rel = (meshed - analytic) / analytic;
     println!(
         "mean particle height: analytic {analytic:.6e} m, meshed {meshed:.6e} m ({:+.3} %)",
@@ -258,7 +266,7 @@ fn meshed_and_analytic_vessel_hold_the_same_bed() {
         (400, 400),
         "no particle may leave either vessel"
     );
-    assert!(rel.abs() < 0.03, "bed heights differ by {rel}");
+    assert!(rel.abs() < 0.05, "bed heights differ by {rel}");
 }
 
 #[test]
@@ -326,6 +334,19 @@ fn hostile_mesh_files_are_clear_errors() {
         assert!(
             msg.contains(expect) && msg.contains("walls[0] (tool).shape"),
             "{msg}"
+        );
+    }
+}
+
+#[test]
+#[ignore = "measures the packing noise quoted in meshed_and_analytic_vessel_hold_the_same_bed"]
+fn packing_noise_between_fill_seeds() {
+    let a = settled_bed_seeded(false, 1).0;
+    for seed in 2..5 {
+        let b = settled_bed_seeded(false, seed).0;
+        println!(
+            "analytic vessel, seed {seed} vs 1: {:+.3} %",
+            100.0 * (b - a) / a
         );
     }
 }
