@@ -15,6 +15,8 @@ fn small_ft4(mu: f64) -> LoadedScenario {
         "walls.2.motion.Ft4Helix.stop_height=0.007".to_string(),
         "time.duration=0.95".to_string(),
         format!("materials.powder.mu={mu}"),
+        // friction alone decides the comparison
+        "physics.rolling_resistance=false".to_string(),
     ]
     .to_vec();
     load(&path, &sets).expect("valid scenario")
