@@ -308,16 +308,13 @@ pub fn wall_geometry(
         WallShape::Ft4Blade(p) => {
             ft4_blade(p).map_err(|e| ScenarioError(format!("{field}: {e}")))?
         }
-        _ => unreachable_shape(&field)?,
+        // analytic shapes returned above
+        WallShape::Plane { .. } | WallShape::CylinderInside { .. } => {
+            return Err(ScenarioError(format!("{field}: not a mesh shape")))
+        }
     };
     let contact = ContactMesh::new(&mesh).map_err(|e| ScenarioError(format!("{field}: {e}")))?;
     Ok(WallGeometry::Mesh(Arc::new(contact)))
-}
-
-fn unreachable_shape(
-    field: &str,
-) -> Result<powdersim_systems::geometry::TriangleMesh, ScenarioError> {
-    Err(ScenarioError(format!("{field}: unsupported shape")))
 }
 
 /// Body indices: walls present from the start first, then those entering after the fill.
