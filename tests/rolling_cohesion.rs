@@ -76,10 +76,9 @@ fn rolling_sphere_stops_after_the_constant_torque_distance() {
 
 #[test]
 fn resting_sphere_with_rolling_resistance_stays_at_rest() {
-    // gfx (the thesis's scheme, used by the FT4 scenarios). Under Verlet the couple is
-    // evaluated at the predicted spin and a resting sphere creeps (4e-8 m over 1e5 steps,
-    // measured): a known gap of the Verlet + rolling combination, not asserted here.
-    for integ in [Integrator::Gfx] {
+    // Both integrators: under Verlet the couple is applied once per step (not averaged
+    // with the next step's), else the sphere creeps (4e-8 m over 1e5 steps, measured).
+    for integ in [Integrator::Gfx, Integrator::Verlet] {
         // a spin of round-off size must be stopped, not flipped back and forth
         let (s, _, _) = rolling_scenario_with(0.2, 0.0, Vec3::new(1e-9, -2e-9, 0.0), integ);
         let mut sim = simulation(s);

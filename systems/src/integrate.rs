@@ -38,13 +38,23 @@ fn total_force(f: &mut Force, store: &ParticleStore, slot: &Slot) -> Vec3 {
     f.0
 }
 
-/// As [`total_force`] for the torque.
+/// As [`total_force`] for the torque (without the rolling couple).
 #[inline]
 fn total_torque(t: &mut Torque, store: &ParticleStore, slot: &Slot) -> Vec3 {
     if let Some(c) = store.torque.get(slot.0 as usize) {
         t.0 += *c;
     }
     t.0
+}
+
+/// The rolling-resistance couple of `slot` this step (zero when the plugin is off).
+#[inline]
+fn rolling_couple_of(store: &ParticleStore, slot: &Slot) -> Vec3 {
+    store
+        .couple
+        .get(slot.0 as usize)
+        .copied()
+        .unwrap_or(Vec3::ZERO)
 }
 
 /// Query of the linear integrators.
@@ -77,6 +87,7 @@ pub fn integrate_spin_gfx(
 ) {
     let h = time.dt;
     for (slot, m, mut t, mut w) in &mut q {
+        t.0 += rolling_couple_of(&store, slot);
         w.0 += h * m.inv_inertia * total_torque(&mut t, &store, slot);
     }
 }
@@ -128,7 +139,11 @@ pub fn verlet_spin_first(
     }
 }
 
-/// Verlet second half of the spin.
+/// Verlet second half of the spin. The rolling couple is not averaged over the step
+/// like the smooth torques: it was capped to stop the (predicted) relative spin within
+/// this step, so it is applied once, as `h C / I`. Averaged, half of it would act now and
+/// half in the next step's prediction, and a resting sphere would creep. `Torque` under
+/// Verlet therefore holds the smooth part only.
 pub fn verlet_spin_second(
     time: Res<SimTime>,
     store: Res<ParticleStore>,
@@ -143,7 +158,8 @@ pub fn verlet_spin_second(
     let h = time.dt;
     for (slot, m, mut t, prev, mut w) in &mut q {
         let t_new = total_torque(&mut t, &store, slot);
-        w.0 += 0.5 * h * (t_new - prev.torque) * m.inv_inertia;
+        let couple = rolling_couple_of(&store, slot);
+        w.0 += (0.5 * h * (t_new - prev.torque) + h * couple) * m.inv_inertia;
     }
 }
 

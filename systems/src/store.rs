@@ -27,8 +27,11 @@ pub struct ParticleStore {
     pub material: Vec<u16>,
     /// Contact force of the step, N (gathered from the contact results).
     pub force: Vec<Vec3>,
-    /// Contact torque of the step, N·m.
+    /// Contact torque of the step, N·m (without the rolling-resistance couples).
     pub torque: Vec<Vec3>,
+    /// Rolling-resistance couple of the step, N·m (empty when the plugin is off). Kept
+    /// apart from `torque` because Verlet applies it as a one-sided impulse.
+    pub couple: Vec<Vec3>,
     /// Sum of normal-force magnitudes on the particle this step, N (for outputs).
     pub normal_force: Vec<f64>,
     /// Position at the last neighbour-list build, m.

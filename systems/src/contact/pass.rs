@@ -109,19 +109,44 @@ pub fn pair_pass(
 
 /// Sums the per-contact results (zero for pairs not touching) into `store.force`,
 /// `store.torque` and `store.normal_force` in a fixed order (row pairs, then column
-/// pairs, then walls), so the result is the same for any number of threads.
+/// pairs, then walls), so the result is the same for any number of threads. When the
+/// rolling couples are on, their sum goes to `store.couple` (else it is left empty).
 pub fn gather(store: &mut ParticleStore, pairs: &PairList, walls: &WallList) {
+    let n = store.force.len();
+    let has_pairs = pairs.rows() == n;
+    let has_walls = walls.row_start.len() == n + 1;
+    let couples = pairs.couple.len() == pairs.len() && (has_pairs || has_walls);
+    if couples {
+        store.couple.resize(n, Vec3::ZERO);
+    } else {
+        store.couple.clear();
+    }
     let ParticleStore {
         force,
         torque,
+        couple,
         normal_force,
         radius,
         ..
     } = store;
     let radius = &*radius;
-    let has_pairs = pairs.rows() == force.len();
-    let has_walls = walls.row_start.len() == force.len() + 1;
-    let couples = pairs.couple.len() == pairs.len();
+    let sum_couple = |i: usize| {
+        let mut cs = Vec3::ZERO;
+        if has_pairs {
+            for k in pairs.row(i) {
+                cs += pairs.couple[k];
+            }
+            for q in pairs.col_start[i] as usize..pairs.col_start[i + 1] as usize {
+                cs -= pairs.couple[pairs.col_pair[q] as usize];
+            }
+        }
+        if has_walls {
+            for k in walls.row(i) {
+                cs += walls.couple[k];
+            }
+        }
+        cs
+    };
     (force, torque, normal_force)
         .into_par_iter()
         .enumerate()
@@ -129,7 +154,7 @@ pub fn gather(store: &mut ParticleStore, pairs: &PairList, walls: &WallList) {
         .for_each(|(i, (f, t, nf))| {
             let (mut fs, mut ts, mut ns) = (Vec3::ZERO, Vec3::ZERO, 0.0);
             if has_pairs {
-                let (mut moments, mut cs) = (Vec3::ZERO, Vec3::ZERO);
+                let mut moments = Vec3::ZERO;
                 for k in pairs.row(i) {
                     fs += pairs.force[k];
                     moments += pairs.moment[k];
@@ -141,20 +166,12 @@ pub fn gather(store: &mut ParticleStore, pairs: &PairList, walls: &WallList) {
                     moments += pairs.moment[k];
                     ns += pairs.normal_force[k];
                 }
-                if couples {
-                    for k in pairs.row(i) {
-                        cs += pairs.couple[k];
-                    }
-                    for q in pairs.col_start[i] as usize..pairs.col_start[i + 1] as usize {
-                        cs -= pairs.couple[pairs.col_pair[q] as usize];
-                    }
-                }
-                ts += radius[i] * moments + cs;
+                ts += radius[i] * moments;
             }
             if has_walls {
                 for k in walls.row(i) {
                     fs += walls.force[k];
-                    ts += walls.torque[k] + walls.couple[k];
+                    ts += walls.torque[k];
                     ns += walls.normal_force[k];
                 }
             }
@@ -162,6 +179,13 @@ pub fn gather(store: &mut ParticleStore, pairs: &PairList, walls: &WallList) {
             *t = ts;
             *nf = ns;
         });
+    if couples {
+        couple
+            .par_iter_mut()
+            .enumerate()
+            .with_min_len(512)
+            .for_each(|(i, c)| *c = sum_couple(i));
+    }
 }
 
 /// Sums the reactions of every wall entry into each body's load (sequential, fixed order).

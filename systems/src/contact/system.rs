@@ -65,6 +65,9 @@ pub fn write_back_forces_when_priming(
         ) {
             f.0 += *cf;
             t.0 += *ct;
+            if let Some(c) = store.couple.get(slot.0 as usize) {
+                t.0 += *c;
+            }
         }
     }
 }
@@ -99,9 +102,8 @@ pub fn rolling_resistance(
     priming: Res<Priming>,
 ) {
     let lists = &mut *lists;
-    // Under Verlet the force stage sees the predicted spin ω + h α: the couple is still
-    // capped with the full step, which keeps a rolling sphere's stop exact but lets a
-    // resting one creep (README, issue 4 note); gfx is exact at rest.
+    // Under Verlet the force stage sees the predicted spin ω + h α, and the couple is
+    // applied once as h C / I (integrate.rs), so the full-step cap stops it exactly.
     let dt = if priming.0 { 0.0 } else { time.dt };
     super::extra::rolling_pass(
         &store,

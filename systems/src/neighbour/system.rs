@@ -268,6 +268,7 @@ pub fn rebuild(
         material: Vec::with_capacity(n),
         force: vec![Vec3::ZERO; n],
         torque: vec![Vec3::ZERO; n],
+        couple: Vec::new(),
         normal_force: vec![0.0; n],
         pos_at_build: Vec::with_capacity(n),
     };
