@@ -39,7 +39,11 @@ pub fn sphere_wall_hits(
     out.clear();
     match geometry {
         PosedGeometry::Analytic(shape) => {
-            if let Some(sp) = shape.nearest(centre, 2.0 * r) {
+            // An analytic wall is a one-sided shell: a sphere whose centre is behind it
+            // (a particle that went over a vessel's rim and falls down its outside) does
+            // not touch it. Pushing such a sphere back through the shell would fire it
+            // into the vessel with an overlap of more than its radius.
+            if let Some(sp) = shape.nearest(centre, 0.0) {
                 if sp.distance < r + reach {
                     out.push(WallHit {
                         point: sp.point,
@@ -72,5 +76,42 @@ pub fn sphere_wall_hits(
                 });
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::walls::analytic::AnalyticShape;
+
+    fn vessel_hits(centre: Vec3, r: f64) -> Vec<WallHit> {
+        let vessel = PosedGeometry::Analytic(AnalyticShape::CylinderInside {
+            base: Vec3::ZERO,
+            axis: Vec3::Z,
+            radius: 0.0125,
+            height: 0.02,
+        });
+        let mut out = Vec::new();
+        sphere_wall_hits(
+            &vessel,
+            centre,
+            r,
+            0.0,
+            &mut WallScratch::default(),
+            &mut out,
+        );
+        out
+    }
+
+    #[test]
+    fn a_sphere_outside_the_vessel_shell_does_not_touch_it() {
+        let r = 1e-3;
+        // inside, overlapping the shell by 0.2 mm: one contact, pushed inwards
+        let inside = vessel_hits(Vec3::new(0.0125 - 0.8e-3, 0.0, 0.01), r);
+        assert_eq!(inside.len(), 1);
+        assert!((inside[0].overlap - 0.2e-3).abs() < 1e-12);
+        assert!(inside[0].normal.x > 0.99);
+        // outside (it went over the rim), its centre 0.5 mm behind the shell: no contact
+        assert!(vessel_hits(Vec3::new(0.0125 + 0.5e-3, 0.0, 0.01), r).is_empty());
     }
 }
