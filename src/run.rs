@@ -286,7 +286,9 @@ pub fn run(loaded: LoadedScenario, opts: &RunOptions) -> anyhow::Result<Summary>
             let mut t = w.resource_mut::<SimTime>();
             t.t = 0.0;
             t.step = 0;
-            w.resource_mut::<LogSeries>().next = 0.0;
+            let mut log = w.resource_mut::<LogSeries>();
+            log.next = 0.0;
+            log.last_row_time = None;
         }
         log_file.drain(sim.world())?;
         let path = opts.out.join("fill.restart.json");
@@ -368,6 +370,9 @@ pub fn run(loaded: LoadedScenario, opts: &RunOptions) -> anyhow::Result<Summary>
     }
     let wall = start.elapsed().as_secs_f64();
     bar.finish_and_clear();
+    sim.world()
+        .run_system_cached(powdersim_systems::stats::log_final_row)
+        .map_err(|e| anyhow::anyhow!("internal error logging the final state: {e}"))?;
     log_file.drain(sim.world())?;
     if !status.starts_with("failed") {
         sim.write_restart(&restart_path)?;

@@ -137,6 +137,7 @@ impl Plugin for LogPlugin {
             interval: self.interval,
             next: 0.0,
             rows: Vec::new(),
+            last_row_time: None,
         });
         app.add_systems(Step, sample_log.in_set(StepSet::Statistics));
     }

@@ -40,6 +40,8 @@ pub struct LogSeries {
     pub next: f64,
     /// Rows not yet written by the driver.
     pub rows: Vec<LogRow>,
+    /// Time of the latest row taken, s (rows may already have been written out).
+    pub last_row_time: Option<f64>,
 }
 
 /// Kinetic energy of a sphere: ½ m v² + ½ I ω².
@@ -115,8 +117,29 @@ pub fn sample_log(
     let mut row = log_row(time.t, &store, &lists, &q);
     row.particles_lost = counters.particles_lost;
     log.rows.push(row);
+    log.last_row_time = Some(time.t);
     log.next += log.interval;
     while log.next <= time.t {
         log.next += log.interval;
     }
+}
+
+/// Appends a row for the current state unless the last row already has this time: the
+/// run driver calls it at the end of a run, so log.csv always ends with the final state
+/// (its particle and lost counts equal summary.json's).
+pub fn log_final_row(
+    time: Res<SimTime>,
+    store: Res<ParticleStore>,
+    lists: Res<ContactLists>,
+    q: Query<(&Mass, &Radius, &Velocity, &AngularVelocity)>,
+    mut log: ResMut<LogSeries>,
+    counters: Res<crate::resources::Counters>,
+) {
+    if log.interval <= 0.0 || log.last_row_time == Some(time.t) {
+        return;
+    }
+    let mut row = log_row(time.t, &store, &lists, &q);
+    row.particles_lost = counters.particles_lost;
+    log.rows.push(row);
+    log.last_row_time = Some(time.t);
 }
