@@ -9,6 +9,14 @@ pub const WARN_DT_OVER_TCOL: f64 = 0.1;
 /// dt/t_col above which `check` fails (fewer than 4 steps per collision).
 pub const MAX_DT_OVER_TCOL: f64 = 0.25;
 
+/// Largest ω_t·dt (stiffest tangential–rotational contact mode times the step) that
+/// cohesive contacts stand under gfx: a spun cohesive chain locks into rigid rotation at
+/// 0.52 and is driven unstable at 0.78 (tests/rolling_cohesion.rs).
+pub const MAX_COHESIVE_TANGENTIAL_STEP_GFX: f64 = 0.55;
+/// As [`MAX_COHESIVE_TANGENTIAL_STEP_GFX`] under Verlet, which is stable at 0.26 and not
+/// at 0.52.
+pub const MAX_COHESIVE_TANGENTIAL_STEP_VERLET: f64 = 0.3;
+
 /// Largest distance a body point may move per step, as a fraction of the smallest
 /// particle radius, before `check` warns: 2 % of the radius is the 1 %-of-diameter
 /// overlap that a contact is usually allowed, made in a single step.
@@ -100,9 +108,9 @@ pub fn check(loaded: &LoadedScenario) -> CheckReport {
     let s = &loaded.scenario;
     let mut warnings = Vec::new();
     let mut errors = Vec::new();
-    let (particles, t_col) = match &s.particles {
-        ParticleSource::Fill(f) => (f.count, scenario::shortest_collision_time(s)),
-        ParticleSource::List(l) => (l.len(), scenario::shortest_collision_time(s)),
+    let (particles, kinds) = match &s.particles {
+        ParticleSource::Fill(f) => (f.count, scenario::particle_kinds(s).unwrap_or_default()),
+        ParticleSource::List(l) => (l.len(), scenario::particle_kinds(s).unwrap_or_default()),
         ParticleSource::Restart(p) => match crate::app::read_restart(&loaded.resolve(p)) {
             Ok(r) => {
                 let mut kinds: Vec<(String, f64)> = Vec::new();
@@ -118,17 +126,15 @@ pub fn check(loaded: &LoadedScenario) -> CheckReport {
                     }
                 }
                 kinds.retain(|(m, _)| s.materials.contains_key(m));
-                (
-                    r.particles.len(),
-                    scenario::shortest_collision_time_for(s, &kinds),
-                )
+                (r.particles.len(), kinds)
             }
             Err(e) => {
                 errors.push(e.to_string());
-                (0, None)
+                (0, Vec::new())
             }
         },
     };
+    let t_col = scenario::shortest_collision_time_for(s, &kinds);
     let dt = match scenario::time_step(s, t_col) {
         Ok(dt) => dt,
         Err(e) => {
@@ -151,6 +157,25 @@ pub fn check(loaded: &LoadedScenario) -> CheckReport {
                  error of several per cent; dt ≤ t_col/20 is the usual choice",
                 1.0 / r
             ));
+        }
+    }
+    if s.physics.cohesion && dt > 0.0 {
+        if let Some(w_dt) = scenario::largest_tangential_step(s, &kinds, dt) {
+            let limit = match s.physics.integrator {
+                powdersim_systems::resources::Integrator::Gfx => MAX_COHESIVE_TANGENTIAL_STEP_GFX,
+                powdersim_systems::resources::Integrator::Verlet => {
+                    MAX_COHESIVE_TANGENTIAL_STEP_VERLET
+                }
+            };
+            if w_dt > limit {
+                warnings.push(format!(
+                    "time.dt: cohesion keeps contacts closed, and their tangential{} mode is resolved at ω_t·dt = \
+                     {w_dt:.2}, above {limit} for this integrator: a cohesive bed then gains energy and never settles \
+                     (spins pumped to tens of rad/s); use dt ≤ {:.2e} s",
+                    if s.physics.spin { "–rotational" } else { "" },
+                    dt * limit / w_dt
+                ));
+            }
         }
     }
     if let Some(rmin) = smallest_radius(loaded) {

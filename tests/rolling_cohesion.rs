@@ -219,3 +219,77 @@ fn left_out_plugins_match_zero_coefficients_and_are_not_scheduled() {
         "{names_off:?}"
     );
 }
+
+/// Three cohesive spheres in a row, the first spinning at `w0` about an axis across the
+/// row; no gravity.
+fn chain_scenario(integrator: Integrator, dt: f64, w0: f64) -> Scenario {
+    let (r, kn, kc, zone) = (1e-3, 1e5, 1000.0, 2.0 * 0.03 * 1e-3);
+    let mut mat = material(2500.0, kn, 0.3, 0.75);
+    mat.kc_n = -kc;
+    mat.sigma_c1 = 0.03;
+    mat.mu_r = 0.2;
+    let gap = 2.0 * r - kc * zone / (kn - kc); // centre distance at the cohesive equilibrium
+    let mut ps: Vec<_> = (0..3)
+        .map(|k| particle(Vec3::new(0.0, 0.0, k as f64 * gap), Vec3::ZERO, r))
+        .collect();
+    ps[0].angular_velocity = Vec3::new(0.0, w0, 0.0);
+    let mut s = scenario(
+        mat.clone(),
+        mat,
+        ps,
+        vec![],
+        None,
+        integrator,
+        DtSpec::Fixed(dt),
+    );
+    s.physics.cohesion = true;
+    s.physics.rolling_resistance = true;
+    s
+}
+
+/// The three spins of [`chain_scenario`] after `steps` steps of `dt`.
+fn cohesive_chain(integrator: Integrator, dt: f64, w0: f64, steps: usize) -> Vec<Vec3> {
+    let mut sim = simulation(chain_scenario(integrator, dt, w0));
+    for _ in 0..steps {
+        sim.step();
+    }
+    states(&mut sim).iter().map(|s| s.3).collect()
+}
+
+#[test]
+fn a_spun_cohesive_chain_locks_into_rigid_rotation_with_its_angular_momentum() {
+    // Friction and rolling resistance stop all relative motion; what is left is the rigid
+    // rotation that carries the initial angular momentum I ω0:
+    // ω = I ω0 / (3 I + 2 m d²), I = 2/5 m r², d = centre distance.
+    let (r, w0) = (1e-3, 100.0);
+    let d = 2.0 * r - 1000.0 * 0.06e-3 / (1e5 - 1000.0);
+    let expect = 0.4 * r * r * w0 / (1.2 * r * r + 2.0 * d * d);
+    // gfx at dt = 2e-6 s puts the stiffest tangential–rotational pair mode at
+    // ω_t dt = 0.52; Verlet, whose stability limit is lower, runs at 1e-6 s (0.26).
+    for (integ, dt) in [(Integrator::Gfx, 2e-6), (Integrator::Verlet, 1e-6)] {
+        let spins = cohesive_chain(integ, dt, w0, (0.2 / dt) as usize);
+        println!("{integ:?}: spins {spins:?}, rigid rotation {expect:.5} rad/s");
+        for w in &spins {
+            assert!(
+                ((w.y - expect) / expect).abs() < 2e-3 && w.x.abs() + w.z.abs() < 1e-9,
+                "{integ:?}: {spins:?} vs {expect}"
+            );
+        }
+    }
+    // At dt = 3e-6 s (ω_t dt = 0.78) the same chain never locks: the middle sphere
+    // counter-rotates, fed by the integration error (what `check` warns about).
+    let spins = cohesive_chain(Integrator::Gfx, 3e-6, w0, 70_000);
+    println!("gfx at 3e-6 s: spins {spins:?}");
+    assert!(spins[1].y < 0.0, "{spins:?}");
+    // `check` warns about the unstable step and not about the stable ones
+    let warns = |integ, dt| {
+        let loaded = powdersim::scenario::LoadedScenario {
+            scenario: chain_scenario(integ, dt, w0),
+            path: "chain.ron".into(),
+        };
+        let report = powdersim::check::check(&loaded);
+        report.warnings.iter().any(|w| w.contains("ω_t·dt"))
+    };
+    assert!(warns(Integrator::Gfx, 3e-6) && warns(Integrator::Verlet, 2e-6));
+    assert!(!warns(Integrator::Gfx, 2e-6) && !warns(Integrator::Verlet, 1e-6));
+}

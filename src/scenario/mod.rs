@@ -227,12 +227,40 @@ pub fn validate(s: &Scenario) -> Vec<String> {
 /// The smallest collision time over the particle sizes and material pairs that can meet
 /// (particle–particle and particle–wall), s, or `None` without particle sizes.
 pub fn shortest_collision_time(s: &Scenario) -> Option<f64> {
-    let sizes: Vec<(String, f64)> = match &s.particles {
-        ParticleSource::Fill(f) => vec![(f.material.clone(), f.radius.min())],
-        ParticleSource::List(l) => l.iter().map(|p| (p.material.clone(), p.radius)).collect(),
-        ParticleSource::Restart(_) => return None,
-    };
-    shortest_collision_time_for(s, &sizes)
+    shortest_collision_time_for(s, &particle_kinds(s)?)
+}
+
+/// (material, radius) of the particles a fill or list creates (smallest radius for a
+/// fill), or `None` for a restart source, whose sizes are in the file.
+pub fn particle_kinds(s: &Scenario) -> Option<Vec<(String, f64)>> {
+    match &s.particles {
+        ParticleSource::Fill(f) => Some(vec![(f.material.clone(), f.radius.min())]),
+        ParticleSource::List(l) => Some(l.iter().map(|p| (p.material.clone(), p.radius)).collect()),
+        ParticleSource::Restart(_) => None,
+    }
+}
+
+/// The largest ω_t dt over the particle kinds that can touch each other, where ω_t is
+/// the stiffest tangential (and, with spin, rotational) contact mode
+/// ([`powdersim_systems::contact::lsd::tangential_frequency`]).
+pub fn largest_tangential_step(s: &Scenario, sizes: &[(String, f64)], dt: f64) -> Option<f64> {
+    let mass =
+        |m: &str, r: f64| s.materials[m].density * 4.0 / 3.0 * std::f64::consts::PI * r.powi(3);
+    let mut best: Option<f64> = None;
+    for (ma, ra) in sizes {
+        for (mb, rb) in sizes {
+            let (pa, pb) = (s.materials.get(ma)?, s.materials.get(mb)?);
+            let kt = 0.5 * (pa.kn * pa.kt_over_kn + pb.kn * pb.kt_over_kn);
+            let w = powdersim_systems::contact::lsd::tangential_frequency(
+                kt,
+                mass(ma, *ra),
+                mass(mb, *rb),
+                s.physics.spin,
+            );
+            best = Some(best.map_or(w * dt, |b: f64| b.max(w * dt)));
+        }
+    }
+    best
 }
 
 /// As [`shortest_collision_time`] for given (material, smallest radius) particle kinds.

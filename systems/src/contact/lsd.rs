@@ -31,6 +31,16 @@ pub fn collision_time(restitution: f64, reduced_mass: f64, kn: f64) -> f64 {
     (PI * PI + l * l).sqrt() * (reduced_mass / kn).sqrt()
 }
 
+/// Angular frequency of the stiffest tangential mode of a contact between two solid
+/// spheres, rad/s: ω_t² = kt (1/m_i + 1/m_j + R_i²/I_i + R_j²/I_j), the rotational terms
+/// (R²/I = 5/(2m)) only when particles spin; an infinite mass (a wall) is `f64::INFINITY`.
+/// With spin on it is √3.5 times the normal frequency of equal spheres, so it, not the
+/// collision time, limits the time step of persistent (cohesive) contacts.
+pub fn tangential_frequency(kt: f64, mass_i: f64, mass_j: f64, spin: bool) -> f64 {
+    let factor = if spin { 3.5 } else { 1.0 };
+    (kt * factor * (1.0 / mass_i + 1.0 / mass_j)).sqrt()
+}
+
 /// Reduced mass m_i m_j / (m_i + m_j) from inverse masses (an inverse mass of 0 is a wall).
 pub fn reduced_mass_from_inverse(inv_mass_i: f64, inv_mass_j: f64) -> f64 {
     1.0 / (inv_mass_i + inv_mass_j)
@@ -132,6 +142,17 @@ pub fn contact_torque(r: f64, n: Vec3, ft: Vec3) -> Vec3 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn tangential_frequency_of_equal_spheres_and_of_a_wall() {
+        // equal spheres with spin: kt (2/m + 5/m) = 7 kt/m
+        let (kt, m) = (1e5, 1.047e-5);
+        assert!((tangential_frequency(kt, m, m, true) - (7.0 * kt / m).sqrt()).abs() < 1e-6);
+        assert!((tangential_frequency(kt, m, m, false) - (2.0 * kt / m).sqrt()).abs() < 1e-6);
+        // on a wall: kt (1/m + 2.5/m)
+        let w = tangential_frequency(kt, m, f64::INFINITY, true);
+        assert!((w - (3.5 * kt / m).sqrt()).abs() < 1e-6);
+    }
 
     #[test]
     fn damping_ratio_limits() {
