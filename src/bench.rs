@@ -151,6 +151,7 @@ pub fn bench_scenario(n: usize, seed: u64, blade: bool) -> Scenario {
             },
             split_height: None,
         }),
+        guards: Default::default(),
         output: OutputSpec {
             log_interval: 0.0,
             restart_interval: None,

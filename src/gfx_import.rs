@@ -191,6 +191,7 @@ pub fn import(
         domain,
         walls,
         particles: ParticleSource::Fill(fill),
+        guards: Default::default(),
         output: OutputSpec {
             log_interval: c.log_interval,
             restart_interval: (c.restart_interval > 0.0).then_some(c.restart_interval),

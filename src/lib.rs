@@ -7,6 +7,7 @@ pub mod bench;
 pub mod check;
 pub mod ft4_report;
 pub mod gfx_import;
+pub mod guards;
 pub mod io;
 pub mod mesh_cmd;
 pub mod run;

@@ -88,6 +88,8 @@ pub struct Summary {
     pub plugins: Vec<String>,
     /// The fill, if the run made one.
     pub fill: Option<FillReport>,
+    /// What the run-time guards saw.
+    pub guards: crate::guards::GuardReport,
     /// The final restart file.
     pub restart: String,
     /// The FT4 flow energies, when the scenario has the FT4 tester.
@@ -343,6 +345,8 @@ pub fn run(loaded: LoadedScenario, opts: &RunOptions) -> anyhow::Result<Summary>
     let start = Instant::now();
     let mut status = "completed".to_string();
     let mut steps = 0u64;
+    let mut guards = crate::guards::RunGuards::new(&scenario, &mut sim);
+    guards.checkpoint(&mut sim);
     let mut particle_steps = 0f64;
     let mut n_now = particles_initial;
     while steps < steps_total {
@@ -356,7 +360,7 @@ pub fn run(loaded: LoadedScenario, opts: &RunOptions) -> anyhow::Result<Summary>
             bar.set_message(format!("t = {t:.4} s, {n_now} particles"));
             log_file.drain(sim.world())?;
         }
-        if let Some(msg) = sim.halted() {
+        if let Some(msg) = sim.halted().or_else(|| guards.after_step(&mut sim, steps)) {
             status = format!("failed: {msg}");
             break;
         }
@@ -376,6 +380,8 @@ pub fn run(loaded: LoadedScenario, opts: &RunOptions) -> anyhow::Result<Summary>
     log_file.drain(sim.world())?;
     if !status.starts_with("failed") {
         sim.write_restart(&restart_path)?;
+    } else if let Some(p) = guards.write_before_failure(&restart_path)? {
+        status = format!("{status}; the last good state is in {}", p.display());
     }
     write_timings(sim.world(), &opts.out.join("timing.csv"), wall)?;
     let w = sim.world();
@@ -438,6 +444,7 @@ pub fn run(loaded: LoadedScenario, opts: &RunOptions) -> anyhow::Result<Summary>
         plugins,
         fill,
         restart: restart_path.display().to_string(),
+        guards: guards.report,
     };
     write_atomic(
         &opts.out.join("summary.json"),

@@ -34,6 +34,9 @@ fn stirred(cohesion: bool) -> powdersim::scenario::LoadedScenario {
     .to_vec();
     let mut loaded = load(&path, &sets).expect("valid scenario");
     let s = &mut loaded.scenario;
+    // the kinematic blade jams particles against the vessel (overlaps up to ~30 % of the
+    // diameter were measured); this test is about counting, not about those overlaps
+    s.guards.overlap_stop = 0.6;
     // one meshed vessel (base, wall and rim edge) replaces the analytic floor and wall
     s.walls.remove(0);
     s.walls[0].shape = WallShape::Ft4Vessel(VesselParams {

@@ -48,6 +48,28 @@ pub struct Scenario {
     /// The powder tester whose measurements the run reports, if any.
     #[serde(default)]
     pub tester: Option<TesterSpec>,
+    /// Run-time guards (overlap limits).
+    #[serde(default)]
+    pub guards: GuardSpec,
+}
+
+/// Run-time guards: how deep contacts may go before the run warns or stops.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct GuardSpec {
+    /// Largest overlap over the smaller diameter before a warning (once, with a count).
+    pub overlap_warn: f64,
+    /// Largest overlap over the smaller diameter before the run stops.
+    pub overlap_stop: f64,
+}
+
+impl Default for GuardSpec {
+    fn default() -> Self {
+        GuardSpec {
+            overlap_warn: 0.01,
+            overlap_stop: 0.10,
+        }
+    }
 }
 
 /// A powder tester driving the run and reporting its measurements.

@@ -93,6 +93,7 @@ pub fn scenario(
         },
         walls,
         particles: ParticleSource::List(particles),
+        guards: Default::default(),
         output: OutputSpec {
             log_interval: 0.0,
             restart_interval: None,
