@@ -148,6 +148,7 @@ pub fn build(loaded: &LoadedScenario) -> Result<BuiltApp, ScenarioError> {
             app.add_plugins(Ft4TesterPlugin {
                 blade: body as u16,
                 interval: t.sample_interval,
+                programme: crate::ft4_report::blade_programme(&s.walls[i].motion),
             });
         }
     }

@@ -49,6 +49,7 @@ fn body_step_displacement(
             *axis * ft4_axial_speed(*tip_speed, *helix_angle),
             *axis * helix_angular_speed(*tip_speed, *blade_radius),
         )],
+        Motion::Ft4Programme(p) => p.velocities(),
     };
     let geometry = crate::app::wall_geometry(loaded, i, w).map_err(|e| e.to_string())?;
     let vertices: Vec<Vec3> = match &geometry {
@@ -173,6 +174,18 @@ pub fn check(loaded: &LoadedScenario) -> CheckReport {
         let steps = s.time.duration / dt;
         if steps > 1e9 {
             warnings.push(format!("time: {steps:.3e} steps is a very long run"));
+        }
+    }
+    for w in &s.walls {
+        if let Some(p) = crate::ft4_report::blade_programme(&w.motion) {
+            let end = p.duration();
+            if s.time.duration < end {
+                warnings.push(format!(
+                    "time.duration: the run ends at {} s, before the blade {:?} ends its traverses at {end:.4} s: \
+                     the rest of its programme is not run (set time.duration ≥ {end:.4})",
+                    s.time.duration, w.name
+                ));
+            }
         }
     }
     CheckReport {

@@ -1,13 +1,86 @@
 //! The FT4 report of a run: ft4.csv (the sampled series with cumulative energies) and
-//! the flow energies for summary.json, in mm, N, mN·m and mJ (SI inside).
+//! the flow energies for summary.json, in mm, N, mN·m and mJ (SI inside). A programme's
+//! runs report the energy of every test traverse (`cycles`), BFE from the designated
+//! downward test, SE from the first upward one, and SI / FRI where there are enough cycles.
 
 use crate::io::write_atomic;
+use powdersim_systems::ft4::cycles::{
+    cycle_energies, flow_rate_index, stability_index, CycleEnergy,
+};
 use powdersim_systems::ft4::energy::{
     cumulative_energy, interval_energies, thesis_interval_energies, traverse_energy, Ft4Sample,
     Traverse,
 };
+use powdersim_systems::ft4::programme::{Ft4Programme, SegmentKind, SegmentLabel};
+use powdersim_systems::walls::kinematics::Motion;
 use serde::Serialize;
 use std::path::Path;
+
+/// The blade's programme: a programme motion itself, a single helix as a one-segment
+/// programme, None for any other motion.
+pub fn blade_programme(motion: &Motion) -> Option<Ft4Programme> {
+    match motion {
+        Motion::Ft4Helix {
+            tip_speed,
+            helix_angle,
+            blade_radius,
+            direction,
+            start_height,
+            stop_height,
+            axis,
+        } => Some(Ft4Programme::from_helix(
+            *tip_speed,
+            *helix_angle,
+            *blade_radius,
+            *direction,
+            (*start_height, *stop_height),
+            *axis,
+        )),
+        Motion::Ft4Programme(p) => Some(p.clone()),
+        _ => None,
+    }
+}
+
+/// The labelled series of a run and which downward test is the BFE.
+#[derive(Clone, Copy, Debug)]
+pub struct Ft4Series<'a> {
+    /// The samples.
+    pub samples: &'a [Ft4Sample],
+    /// One label per sample.
+    pub labels: &'a [SegmentLabel],
+    /// The blade's programme (None: every sample counts as one downward test).
+    pub programme: Option<&'a Ft4Programme>,
+    /// Cycle whose downward test is the BFE (None: the first downward test).
+    pub bfe_cycle: Option<u32>,
+}
+
+/// The energy of one test traverse, for summary.json.
+#[derive(Clone, Debug, Serialize, PartialEq)]
+#[allow(non_snake_case)]
+pub struct Ft4CycleReport {
+    /// Test cycle, 1-based.
+    pub index: u32,
+    /// "TestDown" or "TestUp".
+    pub kind: String,
+    /// Tip speed, mm/s.
+    pub tip_speed: f64,
+    /// Physically correct energy of the traverse, mJ.
+    pub energy_mJ: f64,
+    /// Thesis-formula energy of the traverse, mJ.
+    pub energy_thesis_formula_mJ: f64,
+}
+
+impl From<&CycleEnergy> for Ft4CycleReport {
+    fn from(c: &CycleEnergy) -> Self {
+        Self {
+            index: c.cycle,
+            kind: format!("{:?}", c.kind),
+            tip_speed: 1e3 * c.tip_speed,
+            energy_mJ: 1e3 * c.energy,
+            energy_thesis_formula_mJ: 1e3 * c.energy_thesis_formula,
+        }
+    }
+}
 
 /// Flow energies and bed figures of an FT4 run.
 #[derive(Clone, Debug, Serialize, PartialEq)]
@@ -29,17 +102,24 @@ pub struct Ft4Report {
     pub cbd_g_per_ml: f64,
     /// Number of samples.
     pub ft4_samples: usize,
+    /// Energy of every test traverse, in programme order.
+    pub cycles: Vec<Ft4CycleReport>,
+    /// Stability Index E7/E1 (downward tests), where there are seven.
+    pub stability_index: Option<f64>,
+    /// Flow Rate Index E11/E8 (downward tests), where there are eleven.
+    pub flow_rate_index: Option<f64>,
 }
 
 /// Computes the report and writes `out/ft4.csv`.
 pub fn write_report(
-    samples: &[Ft4Sample],
+    series: Ft4Series,
     bed_mass: f64,
     bed_height: f64,
     vessel_diameter: f64,
     helix_angle: f64,
     out: &Path,
 ) -> anyhow::Result<Ft4Report> {
+    let samples = series.samples;
     let area = std::f64::consts::PI * 0.25 * vessel_diameter * vessel_diameter;
     let mut report = Ft4Report {
         bfe_mJ: None,
@@ -54,10 +134,13 @@ pub fn write_report(
             0.0
         },
         ft4_samples: samples.len(),
+        cycles: Vec::new(),
+        stability_index: None,
+        flow_rate_index: None,
     };
     let mut csv = String::from(
         "time_s,height_mm,penetration_mm,axial_force_N,force_x_N,force_y_N,force_z_N,force_magnitude_N,\
-         torque_mNm,omega_rad_s,energy_mJ,energy_thesis_formula_mJ\n",
+         torque_mNm,omega_rad_s,energy_mJ,energy_thesis_formula_mJ,segment,cycle,kind\n",
     );
     let (mut cum, mut cum_thesis) = (vec![0.0], vec![0.0]);
     if samples.len() >= 2 {
@@ -79,12 +162,17 @@ pub fn write_report(
             report.upward_energy_mJ = Some(1e3 * up);
             report.se_mJ_per_g = (bed_mass > 0.0).then(|| up / bed_mass);
         }
+        if let Some(p) = series.programme {
+            let cycles = cycle_energies(p, samples, series.labels, &e, &et)?;
+            programme_energies(&mut report, &cycles, series.bfe_cycle, bed_mass);
+        }
         cum.extend(cumulative_energy(&e));
         cum_thesis.extend(cumulative_energy(&et));
     }
     for (k, s) in samples.iter().enumerate() {
+        let label = series.labels.get(k);
         csv.push_str(&format!(
-            "{:.6},{:.4},{:.4},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{:.6},{:.6e},{:.6e}\n",
+            "{:.6},{:.4},{:.4},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{:.6},{:.6e},{:.6e},{},{},{:?}\n",
             s.time,
             1e3 * s.height,
             1e3 * (bed_height - s.height),
@@ -97,8 +185,32 @@ pub fn write_report(
             s.omega,
             1e3 * cum.get(k).copied().unwrap_or(0.0),
             1e3 * cum_thesis.get(k).copied().unwrap_or(0.0),
+            label.map_or(0, |l| l.segment),
+            label.map_or(1, |l| l.cycle),
+            label.map_or(SegmentKind::TestDown, |l| l.kind),
         ));
     }
     write_atomic(&out.join("ft4.csv"), csv.as_bytes())?;
     Ok(report)
+}
+
+/// Fills BFE (the designated or first downward test), SE (the first upward test over the
+/// bed mass), the cycle list and SI / FRI from a programme's test energies.
+fn programme_energies(
+    report: &mut Ft4Report,
+    cycles: &[CycleEnergy],
+    bfe_cycle: Option<u32>,
+    bed_mass: f64,
+) {
+    let down = cycles
+        .iter()
+        .find(|c| c.kind == SegmentKind::TestDown && bfe_cycle.is_none_or(|k| c.cycle == k));
+    report.bfe_mJ = down.map(|c| 1e3 * c.energy);
+    report.bfe_thesis_formula_mJ = down.map(|c| 1e3 * c.energy_thesis_formula);
+    let up = cycles.iter().find(|c| c.kind == SegmentKind::TestUp);
+    report.upward_energy_mJ = up.map(|c| 1e3 * c.energy);
+    report.se_mJ_per_g = up.and_then(|c| (bed_mass > 0.0).then(|| c.energy / bed_mass));
+    report.cycles = cycles.iter().map(Ft4CycleReport::from).collect();
+    report.stability_index = stability_index(cycles);
+    report.flow_rate_index = flow_rate_index(cycles);
 }

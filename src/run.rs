@@ -327,9 +327,16 @@ pub fn run(loaded: LoadedScenario, opts: &RunOptions) -> anyhow::Result<Summary>
         .get_resource_mut::<powdersim_systems::ft4::sampler::Ft4Sampler>()
     {
         s.samples.clear();
+        s.labels.clear();
         s.next = 0.0;
     }
-    let (bed_mass, bed_height) = (sim.particle_mass(), sim.bed_top());
+    let (mut bed_mass, mut bed_height) = (sim.particle_mass(), sim.bed_top());
+    // splits a programme asks for (after conditioning), in time order
+    let mut splits: std::collections::VecDeque<(f64, f64)> = sim
+        .world()
+        .get_resource::<powdersim_systems::ft4::sampler::Ft4Sampler>()
+        .and_then(|s| s.programme.as_ref().map(|p| p.split_events().into()))
+        .unwrap_or_default();
     let steps_total = (scenario.time.duration / dt).round() as u64;
     let restart_every = scenario
         .output
@@ -347,6 +354,15 @@ pub fn run(loaded: LoadedScenario, opts: &RunOptions) -> anyhow::Result<Summary>
         sim.step();
         steps += 1;
         particle_steps += n_now as f64;
+        if splits
+            .front()
+            .is_some_and(|&(t, _)| sim.world().resource::<SimTime>().t >= t)
+        {
+            let (_, h) = splits.pop_front().unwrap_or_default();
+            sim.split(h);
+            (bed_mass, bed_height) = (sim.particle_mass(), sim.bed_top());
+            n_now = sim.particle_count();
+        }
         if steps.is_multiple_of(256) {
             n_now = sim.particle_count();
             bar.set_position(steps);
@@ -386,20 +402,17 @@ pub fn run(loaded: LoadedScenario, opts: &RunOptions) -> anyhow::Result<Summary>
         w.get_resource::<powdersim_systems::ft4::sampler::Ft4Sampler>(),
     ) {
         (Some(crate::scenario::TesterSpec::Ft4(t)), Some(sampler)) => {
-            let helix = scenario
-                .walls
-                .iter()
-                .find(|x| x.name == t.blade)
-                .and_then(|x| match x.motion {
-                    powdersim_systems::walls::kinematics::Motion::Ft4Helix {
-                        helix_angle, ..
-                    } => Some(helix_angle),
-                    _ => None,
-                })
-                .unwrap_or(5f64.to_radians());
-            let samples = sampler.samples.clone();
+            let series = crate::ft4_report::Ft4Series {
+                samples: &sampler.samples,
+                labels: &sampler.labels,
+                programme: sampler.programme.as_ref(),
+                bfe_cycle: t.bfe_cycle,
+            };
+            let helix = series
+                .programme
+                .map_or(5f64.to_radians(), |p| p.helix_angle);
             Some(crate::ft4_report::write_report(
-                &samples,
+                series,
                 bed_mass,
                 bed_height,
                 t.vessel_diameter,

@@ -36,7 +36,8 @@ fn run_small(mu: f64) -> (powdersim::run::Summary, Vec<(f64, f64, f64, f64)>) {
         .lines()
         .skip(1)
         .map(|l| {
-            let v: Vec<f64> = l.split(',').map(|x| x.parse().unwrap()).collect();
+            // the numeric columns; the labels (segment, cycle, kind) follow
+            let v: Vec<f64> = l.split(',').take(12).map(|x| x.parse().unwrap()).collect();
             (v[1], v[2], v[3], v[8])
         })
         .collect();

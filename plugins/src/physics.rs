@@ -165,6 +165,8 @@ pub struct Ft4TesterPlugin {
     pub blade: u16,
     /// Sampling interval, s (thesis: 0.005 s).
     pub interval: f64,
+    /// The blade's programme, whose segments and cycles label the samples.
+    pub programme: Option<powdersim_systems::ft4::programme::Ft4Programme>,
 }
 
 impl Plugin for Ft4TesterPlugin {
@@ -173,10 +175,12 @@ impl Plugin for Ft4TesterPlugin {
         crate::register_plugin_name(app, "ft4_tester");
         app.insert_resource(Ft4Sampler {
             blade: self.blade,
-            axis: Vec3::Z,
+            axis: self.programme.as_ref().map_or(Vec3::Z, |p| p.axis),
             interval: self.interval,
             next: 0.0,
             samples: Vec::new(),
+            programme: self.programme.clone(),
+            labels: Vec::new(),
         });
         app.add_systems(Step, sample_ft4_blade.in_set(StepSet::Statistics));
     }

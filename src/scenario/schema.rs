@@ -70,6 +70,9 @@ pub struct Ft4Spec {
     /// Vessel inner diameter for the conditioned bulk density, m.
     #[serde(default = "ft4_diameter")]
     pub vessel_diameter: f64,
+    /// Cycle whose downward test is the BFE (default: the first downward test).
+    #[serde(default)]
+    pub bfe_cycle: Option<u32>,
 }
 
 fn ft4_interval() -> f64 {

@@ -2,9 +2,11 @@
 //!
 //! Pure functions on plain data, SI units inside; mJ and mm only when reporting.
 
+pub mod cycles;
 pub mod energy;
 pub mod experiment;
 pub mod lowess;
+pub mod programme;
 pub mod sampler;
 
 pub use energy::{Ft4Error, Ft4Sample, IntervalEnergy, Traverse};

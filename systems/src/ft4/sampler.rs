@@ -1,8 +1,10 @@
 //! Sampling the FT4 blade during a run: at a fixed interval (thesis: 0.005 s) the
 //! blade's height, axial force, force vector, torque about its axis and angular speed,
-//! as [`Ft4Sample`]s for the energy functions.
+//! as [`Ft4Sample`]s for the energy functions, each labelled with the programme segment,
+//! its kind and the test cycle the blade was in ([`SegmentLabel`]).
 
 use super::energy::Ft4Sample;
+use super::programme::{Ft4Programme, SegmentKind, SegmentLabel};
 use crate::resources::{PhysicsSettings, SimTime};
 use crate::walls::stage::force_time;
 use crate::walls::{BodyLoad, BodyVelocity, Pose, WallBody};
@@ -22,6 +24,22 @@ pub struct Ft4Sampler {
     pub next: f64,
     /// Samples.
     pub samples: Vec<Ft4Sample>,
+    /// The blade's programme (a single helix is a one-segment programme), for the labels.
+    pub programme: Option<Ft4Programme>,
+    /// One label per sample.
+    pub labels: Vec<SegmentLabel>,
+}
+
+/// The label of a sample at time `t`: from the programme, or segment 0 of cycle 1 (a
+/// downward test) without one.
+pub fn sample_label(programme: Option<&Ft4Programme>, t: f64) -> SegmentLabel {
+    programme
+        .and_then(|p| p.label_at(t))
+        .unwrap_or(SegmentLabel {
+            segment: 0,
+            kind: SegmentKind::TestDown,
+            cycle: 1,
+        })
 }
 
 /// One sample from the blade's pose, velocity and load (the load of the step just taken,
@@ -67,7 +85,9 @@ pub fn sample_ft4_blade(
     let axis = sampler.axis;
     if let Some((_, pose, v, load)) = q.iter().find(|(w, ..)| w.index == sampler.blade) {
         let s = blade_sample(t, axis, pose, v, load);
+        let label = sample_label(sampler.programme.as_ref(), t);
         sampler.samples.push(s);
+        sampler.labels.push(label);
     }
     while sampler.next <= t + 0.5 * time.dt {
         sampler.next += sampler.interval;

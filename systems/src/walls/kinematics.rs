@@ -177,6 +177,9 @@ pub enum Motion {
         #[serde(default = "default_axis")]
         axis: Vec3,
     },
+    /// An FT4 test programme: conditioning, downward and upward tests one after another
+    /// (see [`crate::ft4::programme`]).
+    Ft4Programme(crate::ft4::programme::Ft4Programme),
 }
 
 impl Motion {
@@ -230,6 +233,7 @@ impl Motion {
                 (*start_height, *stop_height),
                 *axis,
             ),
+            Motion::Ft4Programme(p) => p.validate().map_err(|e| format!("Ft4Programme: {e}")),
         }
     }
 }
@@ -446,6 +450,7 @@ fn state_unchecked(motion: &Motion, initial: &RigidPose, t: f64) -> BodyState {
                 at_rest(pose)
             }
         }
+        Motion::Ft4Programme(p) => p.state_at(initial, t),
     }
 }
 

@@ -1,0 +1,85 @@
+//! Every scenario in scenarios/ passes `powdersim check` (no errors, and the run lasts
+//! as long as the blade's programme), so the long thesis-scale ones stay valid without
+//! running them; the Stability and Variable Flow Rate programme has its eleven tests.
+
+use powdersim::scenario::load;
+use powdersim_systems::ft4::programme::SegmentKind;
+use powdersim_systems::walls::kinematics::Motion;
+
+#[test]
+fn every_scenario_passes_check() {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios");
+    let mut checked = Vec::new();
+    let mut files: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|x| x == "ron"))
+        .collect();
+    files.sort();
+    for path in files {
+        let text = std::fs::read_to_string(&path).unwrap();
+        // other kinds of RON file (a sweep over a base scenario) are not scenarios
+        let body: String = text
+            .lines()
+            .filter(|l| !l.trim_start().starts_with("//"))
+            .collect();
+        if !body.trim_start().starts_with("Scenario(") {
+            println!("skipped (not a scenario): {}", path.display());
+            continue;
+        }
+        let loaded = load(&path, &[]).unwrap_or_else(|e| panic!("{e}"));
+        let r = powdersim::check::check(&loaded);
+        println!(
+            "{}: {} particles, dt {:.1e} s, dt/t_col {:?}, warnings {:?}",
+            r.scenario, r.particles, r.dt, r.dt_over_t_col, r.warnings
+        );
+        assert!(r.errors.is_empty(), "{}: {:?}", path.display(), r.errors);
+        assert!(
+            !r.warnings.iter().any(|w| w.starts_with("time.duration")),
+            "{}: {:?}",
+            path.display(),
+            r.warnings
+        );
+        checked.push(r.scenario);
+    }
+    for name in [
+        "fill_quick",
+        "ft4_quick",
+        "ft4_bfe_5977",
+        "ft4_bfe_47816",
+        "ft4_se_upward",
+        "ft4_stability_vfr",
+    ] {
+        assert!(checked.iter().any(|c| c == name), "{name} was not checked");
+    }
+}
+
+#[test]
+fn stability_programme_has_eleven_tests_at_the_standard_speeds() {
+    let path =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/ft4_stability_vfr.ron");
+    let s = load(&path, &[]).unwrap().scenario;
+    let blade = s.walls.iter().find(|w| w.name == "blade").unwrap();
+    let Motion::Ft4Programme(p) = &blade.motion else {
+        panic!("the blade runs a programme")
+    };
+    let tests: Vec<(u32, f64)> = p
+        .legs()
+        .iter()
+        .filter(|l| l.label.kind == SegmentKind::TestDown)
+        .map(|l| (l.label.cycle, (1e3 * l.tip_speed).round()))
+        .collect();
+    let speeds = [
+        100.0, 100.0, 100.0, 100.0, 100.0, 100.0, 100.0, 100.0, 70.0, 40.0, 10.0,
+    ];
+    let want: Vec<(u32, f64)> = (1..=11).zip(speeds).collect();
+    assert_eq!(tests, want);
+    // each test follows a conditioning cycle of its own
+    let legs = p.legs();
+    for (k, l) in legs.iter().enumerate() {
+        if l.label.kind == SegmentKind::TestDown {
+            assert_eq!(legs[k - 1].label.kind, SegmentKind::Conditioning);
+            assert_eq!(legs[k - 1].label.cycle, l.label.cycle);
+        }
+    }
+}
