@@ -173,6 +173,20 @@ fn real_main(cli: Cli) -> anyhow::Result<ExitCode> {
                 if let Some(se) = f.se_mJ_per_g {
                     println!("FT4: SE = {se:.2} mJ/g");
                 }
+                if f.cycles.len() > 1 {
+                    for c in &f.cycles {
+                        println!(
+                            "FT4 cycle {}: {} at {:.0} mm/s, {:.1} mJ",
+                            c.index, c.kind, c.tip_speed, c.energy_mJ
+                        );
+                    }
+                }
+                if let Some(si) = f.stability_index {
+                    println!("FT4: stability index SI = E7/E1 = {si:.3}");
+                }
+                if let Some(fri) = f.flow_rate_index {
+                    println!("FT4: flow rate index FRI = E11/E8 = {fri:.3}");
+                }
                 println!(
                     "FT4 series (force, torque, energy against height): {}",
                     out.join("ft4.csv").display()

@@ -83,3 +83,34 @@ fn stability_programme_has_eleven_tests_at_the_standard_speeds() {
         }
     }
 }
+
+#[test]
+fn bad_programmes_are_errors_naming_the_field() {
+    let path =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/ft4_stability_vfr.ron");
+    let cases = [
+        (
+            "walls.2.motion.Ft4Programme.segments.1.tip_speed=-1",
+            "walls[2] (blade).motion: Ft4Programme: segments[1].tip_speed must be finite and > 0",
+        ),
+        (
+            "walls.2.motion.Ft4Programme.segments.1.split_after=0.02",
+            "segments[1].split_after: a TestDown segment ends with the blade at the bottom",
+        ),
+        (
+            "walls.2.motion.Ft4Programme.bottom=0.04",
+            "top (0.033 m) must be finite and above bottom (0.04 m)",
+        ),
+        (
+            "tester.Ft4.bfe_cycle=12",
+            "tester.Ft4.bfe_cycle: cycle 12 has no downward test",
+        ),
+    ];
+    for (set, want) in cases {
+        let e = load(&path, &[set.to_string()])
+            .err()
+            .expect(set)
+            .to_string();
+        assert!(e.contains(want), "{set}: {e}");
+    }
+}

@@ -4,10 +4,11 @@
 mod overrides;
 pub mod schema;
 
-pub use overrides::apply_overrides;
+use overrides::apply_overrides;
 pub use schema::*;
 
 use powdersim_systems::contact::lsd::collision_time;
+use powdersim_systems::ft4::programme::SegmentKind;
 use std::path::{Path, PathBuf};
 
 /// A scenario that failed to load or validate. The message names the file and field.
@@ -170,6 +171,24 @@ pub fn validate(s: &Scenario) -> Vec<String> {
         }
         if !(t.vessel_diameter.is_finite() && t.vessel_diameter > 0.0) {
             out.push("tester.Ft4.vessel_diameter: must be > 0 m".into());
+        }
+        let programme = s
+            .walls
+            .iter()
+            .find(|w| w.name == t.blade)
+            .and_then(|w| crate::ft4_report::blade_programme(&w.motion));
+        if let (Some(k), Some(p)) = (t.bfe_cycle, programme) {
+            let downs: Vec<u32> = p
+                .legs()
+                .iter()
+                .filter(|l| l.label.kind == SegmentKind::TestDown)
+                .map(|l| l.label.cycle)
+                .collect();
+            if !downs.contains(&k) {
+                out.push(format!(
+                    "tester.Ft4.bfe_cycle: cycle {k} has no downward test (the blade's downward tests are cycles {downs:?})"
+                ));
+            }
         }
     }
     match &s.particles {

@@ -102,7 +102,7 @@ pub struct Leg {
     pub label: SegmentLabel,
     /// Tip speed, m/s.
     pub tip_speed: f64,
-    /// Height at the start and at the end, m.
+    /// Height at the start, m.
     pub from: f64,
     /// Height at the end, m.
     pub to: f64,
