@@ -107,10 +107,10 @@ fn bad_programmes_are_errors_naming_the_field() {
         ),
     ];
     for (set, want) in cases {
-        let e = load(&path, &[set.to_string()])
-            .err()
-            .expect(set)
-            .to_string();
+        let e = match load(&path, &[set.to_string()]) {
+            Ok(_) => panic!("{set}: accepted"),
+            Err(e) => e.to_string(),
+        };
         assert!(e.contains(want), "{set}: {e}");
     }
 }
