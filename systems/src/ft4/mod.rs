@@ -4,6 +4,7 @@
 
 pub mod energy;
 pub mod experiment;
+pub mod gradient;
 pub mod lowess;
 pub mod sampler;
 
