@@ -5,6 +5,7 @@
 pub mod app;
 pub mod bench;
 pub mod check;
+pub mod ft4_experiment;
 pub mod ft4_report;
 pub mod gfx_import;
 pub mod io;

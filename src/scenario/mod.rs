@@ -49,7 +49,17 @@ pub fn load(path: &Path, sets: &[String]) -> Result<LoadedScenario, ScenarioErro
         scenario = apply_overrides(&scenario, sets)
             .map_err(|e| ScenarioError(format!("{}: {e}", path.display())))?;
     }
-    let problems = validate(&scenario);
+    let mut problems = validate(&scenario);
+    let loaded = LoadedScenario {
+        scenario,
+        path: path.to_path_buf(),
+    };
+    // files the scenario names, read now so a bad one fails before the run
+    if let Some(TesterSpec::Ft4(t)) = &loaded.scenario.tester {
+        if let Err(e) = crate::ft4_experiment::load_experiment(&loaded, t) {
+            problems.push(e);
+        }
+    }
     if !problems.is_empty() {
         return Err(ScenarioError(format!(
             "{}: the scenario has {} problem(s):\n  - {}",
@@ -58,10 +68,7 @@ pub fn load(path: &Path, sets: &[String]) -> Result<LoadedScenario, ScenarioErro
             problems.join("\n  - ")
         )));
     }
-    Ok(LoadedScenario {
-        scenario,
-        path: path.to_path_buf(),
-    })
+    Ok(loaded)
 }
 
 /// Parses RON text; errors carry the file, line and column.

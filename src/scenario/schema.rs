@@ -70,6 +70,9 @@ pub struct Ft4Spec {
     /// Vessel inner diameter for the conditioned bulk density, m.
     #[serde(default = "ft4_diameter")]
     pub vessel_diameter: f64,
+    /// FT4 export CSV (height mm, force N, torque mN·m) to compare with, relative to the scenario file.
+    #[serde(default)]
+    pub experiment: Option<String>,
 }
 
 fn ft4_interval() -> f64 {
