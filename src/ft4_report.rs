@@ -1,11 +1,14 @@
 //! The FT4 report of a run: ft4.csv (the sampled series with cumulative energies) and
-//! the flow energies for summary.json, in mm, N, mN·m and mJ (SI inside).
+//! the flow energies for summary.json, in mm, N, mN·m and mJ (SI inside), and the
+//! plots (src/ft4_plots.rs).
 
+use crate::ft4_experiment::Experiment;
 use crate::io::write_atomic;
 use powdersim_systems::ft4::energy::{
     cumulative_energy, interval_energies, thesis_interval_energies, traverse_energy, Ft4Sample,
     Traverse,
 };
+use powdersim_systems::ft4::gradient::sample_energy_gradient;
 use serde::Serialize;
 use std::path::Path;
 
@@ -29,6 +32,12 @@ pub struct Ft4Report {
     pub cbd_g_per_ml: f64,
     /// Number of samples.
     pub ft4_samples: usize,
+    /// BFE of the experiment named by `tester.Ft4.experiment` (same formula), mJ.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub bfe_experiment_mJ: Option<f64>,
+    /// Folder of the plots ("DIR/plots/"), if they were written.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub plots: Option<String>,
 }
 
 /// Computes the report and writes `out/ft4.csv`.
@@ -38,6 +47,7 @@ pub fn write_report(
     bed_height: f64,
     vessel_diameter: f64,
     helix_angle: f64,
+    experiment: Option<&Experiment>,
     out: &Path,
 ) -> anyhow::Result<Ft4Report> {
     let area = std::f64::consts::PI * 0.25 * vessel_diameter * vessel_diameter;
@@ -54,12 +64,15 @@ pub fn write_report(
             0.0
         },
         ft4_samples: samples.len(),
+        bfe_experiment_mJ: experiment.map(|x| 1e3 * x.energy.bfe),
+        plots: None,
     };
     let mut csv = String::from(
         "time_s,height_mm,penetration_mm,axial_force_N,force_x_N,force_y_N,force_z_N,force_magnitude_N,\
-         torque_mNm,omega_rad_s,energy_mJ,energy_thesis_formula_mJ\n",
+         torque_mNm,omega_rad_s,energy_mJ,energy_thesis_formula_mJ,energy_gradient_mJ_per_mm\n",
     );
     let (mut cum, mut cum_thesis) = (vec![0.0], vec![0.0]);
+    let mut gradient = vec![None; samples.len()];
     if samples.len() >= 2 {
         let e = interval_energies(samples)?;
         let et = thesis_interval_energies(samples, helix_angle)?;
@@ -79,12 +92,14 @@ pub fn write_report(
             report.upward_energy_mJ = Some(1e3 * up);
             report.se_mJ_per_g = (bed_mass > 0.0).then(|| up / bed_mass);
         }
-        cum.extend(cumulative_energy(&e));
-        cum_thesis.extend(cumulative_energy(&et));
+        gradient = sample_energy_gradient(samples, &e)?;
+        // cumulative_energy already starts at 0 at the first sample
+        cum = cumulative_energy(&e);
+        cum_thesis = cumulative_energy(&et);
     }
     for (k, s) in samples.iter().enumerate() {
         csv.push_str(&format!(
-            "{:.6},{:.4},{:.4},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{:.6},{:.6e},{:.6e}\n",
+            "{:.6},{:.4},{:.4},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{:.6},{:.6e},{:.6e},{:.6e}\n",
             s.time,
             1e3 * s.height,
             1e3 * (bed_height - s.height),
@@ -97,8 +112,10 @@ pub fn write_report(
             s.omega,
             1e3 * cum.get(k).copied().unwrap_or(0.0),
             1e3 * cum_thesis.get(k).copied().unwrap_or(0.0),
+            gradient[k].unwrap_or(f64::NAN), // J/m = mJ/mm; NaN where the blade did not move
         ));
     }
     write_atomic(&out.join("ft4.csv"), csv.as_bytes())?;
+    report.plots = crate::ft4_plots::write_plots_or_warn(samples, bed_height, experiment, out);
     Ok(report)
 }

@@ -6,10 +6,12 @@ pub mod app;
 pub mod bench;
 pub mod check;
 pub mod ft4_experiment;
+pub mod ft4_plots;
 pub mod ft4_report;
 pub mod gfx_import;
 pub mod io;
 pub mod mesh_cmd;
+pub mod plot;
 pub mod run;
 pub mod scenario;
 

@@ -173,10 +173,16 @@ fn real_main(cli: Cli) -> anyhow::Result<ExitCode> {
                 if let Some(se) = f.se_mJ_per_g {
                     println!("FT4: SE = {se:.2} mJ/g");
                 }
+                if let Some(x) = f.bfe_experiment_mJ {
+                    println!("FT4: experiment BFE = {x:.1} mJ (same formula)");
+                }
                 println!(
                     "FT4 series (force, torque, energy against height): {}",
                     out.join("ft4.csv").display()
                 );
+                if let Some(dir) = &f.plots {
+                    println!("plots: {dir}");
+                }
             }
             println!("outputs in {}", out.display());
             Ok(match s.status.as_str() {

@@ -378,6 +378,12 @@ pub fn run(loaded: LoadedScenario, opts: &RunOptions) -> anyhow::Result<Summary>
         sim.write_restart(&restart_path)?;
     }
     write_timings(sim.world(), &opts.out.join("timing.csv"), wall)?;
+    let experiment = match &scenario.tester {
+        Some(crate::scenario::TesterSpec::Ft4(t)) => {
+            crate::ft4_experiment::load_experiment_or_warn(&sim.loaded, t)
+        }
+        _ => None,
+    };
     let w = sim.world();
     let counters = *w.resource::<Counters>();
     let time = *w.resource::<SimTime>();
@@ -409,6 +415,7 @@ pub fn run(loaded: LoadedScenario, opts: &RunOptions) -> anyhow::Result<Summary>
                 bed_height,
                 t.vessel_diameter,
                 helix,
+                experiment.as_ref(),
                 &opts.out,
             )?)
         }
