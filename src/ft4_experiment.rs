@@ -52,7 +52,13 @@ pub fn load_experiment(
     };
     let path = loaded.resolve(file);
     let export = read_ft4_csv(&path).map_err(|e| {
-        format!("tester.Ft4.experiment: {e} (the path is relative to the scenario file)")
+        // line 0: the file itself could not be read, so the path is the likely fault
+        let hint = if e.line == 0 {
+            " (a relative path is taken from the scenario file's folder)"
+        } else {
+            ""
+        };
+        format!("tester.Ft4.experiment: {e}{hint}")
     })?;
     let energy = export
         .energy(&helix_motion(loaded, spec))
