@@ -2,7 +2,9 @@
 //! the flow energies for summary.json, in mm, N, mN·m and mJ (SI inside). A programme's
 //! runs report the energy of every test traverse (`cycles`), BFE from the designated
 //! downward test, SE from the first upward one, and SI / FRI where there are enough cycles.
+//! The plots are drawn by src/ft4_plots.rs.
 
+use crate::ft4_experiment::Experiment;
 use crate::io::write_atomic;
 use powdersim_systems::ft4::cycles::{
     cycle_energies, flow_rate_index, stability_index, CycleEnergy,
@@ -13,6 +15,7 @@ use powdersim_systems::ft4::energy::{
 };
 use powdersim_systems::ft4::programme::{Ft4Programme, SegmentKind, SegmentLabel};
 use powdersim_systems::walls::kinematics::Motion;
+use powdersim_systems::ft4::gradient::sample_energy_gradient;
 use serde::Serialize;
 use std::path::Path;
 
@@ -108,6 +111,12 @@ pub struct Ft4Report {
     pub stability_index: Option<f64>,
     /// Flow Rate Index E11/E8 (downward tests), where there are eleven.
     pub flow_rate_index: Option<f64>,
+    /// BFE of the experiment named by `tester.Ft4.experiment` (same formula), mJ.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub bfe_experiment_mJ: Option<f64>,
+    /// Folder of the plots ("DIR/plots/"), if they were written.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub plots: Option<String>,
 }
 
 /// Computes the report and writes `out/ft4.csv`.
@@ -117,6 +126,7 @@ pub fn write_report(
     bed_height: f64,
     vessel_diameter: f64,
     helix_angle: f64,
+    experiment: Option<&Experiment>,
     out: &Path,
 ) -> anyhow::Result<Ft4Report> {
     let samples = series.samples;
@@ -137,12 +147,15 @@ pub fn write_report(
         cycles: Vec::new(),
         stability_index: None,
         flow_rate_index: None,
+        bfe_experiment_mJ: experiment.map(|x| 1e3 * x.energy.bfe),
+        plots: None,
     };
     let mut csv = String::from(
         "time_s,height_mm,penetration_mm,axial_force_N,force_x_N,force_y_N,force_z_N,force_magnitude_N,\
-         torque_mNm,omega_rad_s,energy_mJ,energy_thesis_formula_mJ,segment,cycle,kind\n",
+         torque_mNm,omega_rad_s,energy_mJ,energy_thesis_formula_mJ,energy_gradient_mJ_per_mm,segment,cycle,kind\n",
     );
     let (mut cum, mut cum_thesis) = (vec![0.0], vec![0.0]);
+    let mut gradient = vec![None; samples.len()];
     if samples.len() >= 2 {
         let e = interval_energies(samples)?;
         let et = thesis_interval_energies(samples, helix_angle)?;
@@ -166,13 +179,15 @@ pub fn write_report(
             let cycles = cycle_energies(p, samples, series.labels, &e, &et)?;
             programme_energies(&mut report, &cycles, series.bfe_cycle, bed_mass);
         }
-        cum.extend(cumulative_energy(&e));
-        cum_thesis.extend(cumulative_energy(&et));
+        gradient = sample_energy_gradient(samples, &e)?;
+        // cumulative_energy already starts at 0 at the first sample
+        cum = cumulative_energy(&e);
+        cum_thesis = cumulative_energy(&et);
     }
     for (k, s) in samples.iter().enumerate() {
         let label = series.labels.get(k);
         csv.push_str(&format!(
-            "{:.6},{:.4},{:.4},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{:.6},{:.6e},{:.6e},{},{},{:?}\n",
+            "{:.6},{:.4},{:.4},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{:.6},{:.6e},{:.6e},{:.6e},{},{},{:?}\n",
             s.time,
             1e3 * s.height,
             1e3 * (bed_height - s.height),
@@ -185,12 +200,14 @@ pub fn write_report(
             s.omega,
             1e3 * cum.get(k).copied().unwrap_or(0.0),
             1e3 * cum_thesis.get(k).copied().unwrap_or(0.0),
+            gradient[k].unwrap_or(f64::NAN), // J/m = mJ/mm; NaN where the blade did not move
             label.map_or(0, |l| l.segment),
             label.map_or(1, |l| l.cycle),
             label.map_or(SegmentKind::TestDown, |l| l.kind),
         ));
     }
     write_atomic(&out.join("ft4.csv"), csv.as_bytes())?;
+    report.plots = crate::ft4_plots::write_plots_or_warn(samples, bed_height, experiment, out);
     Ok(report)
 }
 

@@ -400,6 +400,12 @@ pub fn run(loaded: LoadedScenario, opts: &RunOptions) -> anyhow::Result<Summary>
         status = format!("{status}; the last good state is in {}", p.display());
     }
     write_timings(sim.world(), &opts.out.join("timing.csv"), wall)?;
+    let experiment = match &scenario.tester {
+        Some(crate::scenario::TesterSpec::Ft4(t)) => {
+            crate::ft4_experiment::load_experiment_or_warn(&sim.loaded, t)
+        }
+        _ => None,
+    };
     let w = sim.world();
     let counters = *w.resource::<Counters>();
     let time = *w.resource::<SimTime>();
@@ -428,6 +434,7 @@ pub fn run(loaded: LoadedScenario, opts: &RunOptions) -> anyhow::Result<Summary>
                 bed_height,
                 t.vessel_diameter,
                 helix,
+                experiment.as_ref(),
                 &opts.out,
             )?)
         }

@@ -95,6 +95,9 @@ pub struct Ft4Spec {
     /// Cycle whose downward test is the BFE (default: the first downward test).
     #[serde(default)]
     pub bfe_cycle: Option<u32>,
+    /// FT4 export CSV (height mm, force N, torque mN·m) to compare with, relative to the scenario file.
+    #[serde(default)]
+    pub experiment: Option<String>,
 }
 
 fn ft4_interval() -> f64 {

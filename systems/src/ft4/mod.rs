@@ -5,6 +5,7 @@
 pub mod cycles;
 pub mod energy;
 pub mod experiment;
+pub mod gradient;
 pub mod lowess;
 pub mod programme;
 pub mod sampler;
