@@ -11,6 +11,7 @@ pub mod io;
 pub mod mesh_cmd;
 pub mod run;
 pub mod scenario;
+pub mod sweep;
 
 pub use powdersim_plugins as plugins;
 pub use powdersim_systems as systems;

@@ -82,6 +82,29 @@ enum Command {
         /// GFX Control.in (default: the thesis's appendix A.1 values).
         control: Option<PathBuf>,
     },
+    /// Run a grid or a list of parameter sets over a base scenario (resumable; README "Sweeps").
+    Sweep {
+        /// Sweep file (RON, `Sweep(...)`).
+        sweep: PathBuf,
+        /// Runs at a time (default: the file's `parallel`).
+        #[arg(long)]
+        parallel: Option<usize>,
+        /// Run only the sets whose index ≡ I (mod N); I counts from 0 (e.g. $SLURM_ARRAY_TASK_ID/4).
+        #[arg(long, value_name = "I/N")]
+        shard: Option<String>,
+        /// Rebuild sweep.csv and sweep.md from the runs' folders without running anything.
+        #[arg(long, conflicts_with = "shard")]
+        collect: bool,
+        /// Threads per run (default: the cores divided by the runs at a time).
+        #[arg(long)]
+        threads: Option<usize>,
+        /// Output folder (default: the file's `out`).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Override a scenario field in every run, after the file's `set` (repeatable).
+        #[arg(long = "set", value_name = "PATH=VALUE")]
+        sets: Vec<String>,
+    },
     /// Write a procedural tester mesh as STL (in mm) to view it or replace it by a CAD file.
     Mesh {
         /// Which mesh (lengths in mm).
@@ -260,6 +283,30 @@ fn real_main(cli: Cli) -> anyhow::Result<ExitCode> {
             }
             print!("{}", imp.to_ron());
             Ok(ExitCode::SUCCESS)
+        }
+        Command::Sweep {
+            sweep,
+            parallel,
+            shard,
+            collect,
+            threads,
+            out,
+            sets,
+        } => {
+            let opts = powdersim::sweep::SweepOptions {
+                file: sweep,
+                parallel,
+                shard: shard
+                    .map(|s| powdersim::sweep::Shard::parse(&s))
+                    .transpose()?,
+                collect,
+                threads,
+                out,
+                sets,
+                exe: std::env::current_exe()?,
+                interrupt: Arc::new(AtomicBool::new(false)),
+            };
+            Ok(ExitCode::from(powdersim::sweep::cli(&opts)?))
         }
         Command::Mesh { kind } => {
             println!("{}", powdersim::mesh_cmd::run(&kind)?);
