@@ -86,10 +86,10 @@ enum Command {
     Sweep {
         /// Sweep file (RON, `Sweep(...)`).
         sweep: PathBuf,
-        /// Runs at a time (default: the file's `parallel`).
-        #[arg(long)]
-        parallel: Option<usize>,
-        /// Run only the sets whose index ≡ I (mod N); I counts from 0 (e.g. $SLURM_ARRAY_TASK_ID/4).
+        /// Runs at a time (default: the file's `jobs`, else 1).
+        #[arg(long, short = 'j')]
+        jobs: Option<usize>,
+        /// Run only the sets whose index ≡ I (mod N), I from 0 (Slurm: $SLURM_ARRAY_TASK_ID/$SLURM_ARRAY_TASK_COUNT).
         #[arg(long, value_name = "I/N")]
         shard: Option<String>,
         /// Rebuild sweep.csv and sweep.md from the runs' folders without running anything.
@@ -104,6 +104,9 @@ enum Command {
         /// Override a scenario field in every run, after the file's `set` (repeatable).
         #[arg(long = "set", value_name = "PATH=VALUE")]
         sets: Vec<String>,
+        /// Start at most N runs, then stop with exit code 130 (resume with the same command).
+        #[arg(long, value_name = "N")]
+        max_runs: Option<usize>,
     },
     /// Write a procedural tester mesh as STL (in mm) to view it or replace it by a CAD file.
     Mesh {
@@ -286,16 +289,17 @@ fn real_main(cli: Cli) -> anyhow::Result<ExitCode> {
         }
         Command::Sweep {
             sweep,
-            parallel,
+            jobs,
             shard,
             collect,
             threads,
             out,
             sets,
+            max_runs,
         } => {
             let opts = powdersim::sweep::SweepOptions {
                 file: sweep,
-                parallel,
+                jobs,
                 shard: shard
                     .map(|s| powdersim::sweep::Shard::parse(&s))
                     .transpose()?,
@@ -303,6 +307,7 @@ fn real_main(cli: Cli) -> anyhow::Result<ExitCode> {
                 threads,
                 out,
                 sets,
+                max_runs,
                 exe: std::env::current_exe()?,
                 interrupt: Arc::new(AtomicBool::new(false)),
             };

@@ -29,8 +29,8 @@ pub struct SweepError(pub String);
 pub struct SweepOptions {
     /// The sweep file.
     pub file: PathBuf,
-    /// Runs at a time (overrides the file's `parallel`).
-    pub parallel: Option<usize>,
+    /// Runs at a time (overrides the file's `jobs`).
+    pub jobs: Option<usize>,
     /// Run only this shard's sets.
     pub shard: Option<Shard>,
     /// Only rebuild the tables from the runs' folders.
@@ -41,6 +41,9 @@ pub struct SweepOptions {
     pub out: Option<PathBuf>,
     /// Extra `path=value` overrides for every run, after the file's `set`.
     pub sets: Vec<String>,
+    /// Start at most this many runs, then stop as if interrupted (for a batch job's time
+    /// limit: the next invocation resumes).
+    pub max_runs: Option<usize>,
     /// The binary that runs each set.
     pub exe: PathBuf,
     /// Set by Ctrl-C.
@@ -67,8 +70,8 @@ pub struct SweepReport {
 /// Runs (or with `collect`, only tabulates) a sweep.
 pub fn run(opts: &SweepOptions) -> anyhow::Result<SweepReport> {
     let loaded = spec::load(&opts.file)?;
-    if opts.parallel == Some(0) {
-        return Err(SweepError("--parallel 0: give 1 or more runs at a time".into()).into());
+    if opts.jobs == Some(0) {
+        return Err(SweepError("--jobs 0: give 1 or more runs at a time".into()).into());
     }
     if opts.threads == Some(0) {
         return Err(SweepError("--threads 0: give 1 or more threads per run".into()).into());
@@ -93,28 +96,36 @@ pub fn run(opts: &SweepOptions) -> anyhow::Result<SweepReport> {
         .collect();
     let mut outcome = runner::Outcome::default();
     if !opts.collect {
-        let (done, todo): (Vec<&PlannedRun>, Vec<&PlannedRun>) =
+        let (done, mut todo): (Vec<&PlannedRun>, Vec<&PlannedRun>) =
             selected.iter().copied().partition(|r| runner::is_done(r));
         outcome.skipped = done.len();
-        let parallel = opts.parallel.unwrap_or(s.parallel).max(1);
+        let jobs = opts.jobs.unwrap_or(s.jobs).max(1);
         let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
-        let threads = opts.threads.unwrap_or((cores / parallel).max(1));
+        let threads = opts.threads.unwrap_or((cores / jobs).max(1));
         let shard = opts
             .shard
             .map(|sh| format!(", shard {}/{} (index ≡ {} mod {})", sh.index, sh.count, sh.index, sh.count))
             .unwrap_or_default();
         println!(
-            "sweep {}: {} parameter sets{shard}; {} to run here ({} completed before, skipped), {parallel} at a time, {threads} thread(s) each",
+            "sweep {}: {} parameter sets{shard}; {} to run here ({} completed before, skipped), {jobs} at a time, {threads} thread(s) each",
             s.name,
             runs.len(),
             todo.len(),
             done.len()
         );
         write_table();
+        let later = todo.split_off(opts.max_runs.unwrap_or(usize::MAX).min(todo.len()));
+        if !later.is_empty() {
+            println!(
+                "--max-runs {}: {} set(s) left for the next invocation",
+                todo.len(),
+                later.len()
+            );
+        }
         let ex = runner::Executor {
             exe: opts.exe.clone(),
             base: loaded.base.clone(),
-            parallel,
+            jobs,
             threads,
             interrupt: opts.interrupt.clone(),
         };
@@ -123,7 +134,7 @@ pub fn run(opts: &SweepOptions) -> anyhow::Result<SweepReport> {
         });
         outcome.completed = ran.completed;
         outcome.failed = ran.failed;
-        outcome.interrupted = ran.interrupted;
+        outcome.interrupted = ran.interrupted + later.len();
     }
     let t = write_table();
     Ok(SweepReport {
@@ -156,7 +167,7 @@ pub fn cli(opts: &SweepOptions) -> anyhow::Result<u8> {
     }
     println!("tables: {} and {}", r.markdown.display(), r.csv.display());
     Ok(if o.interrupted > 0 {
-        println!("interrupted: run the same command again to resume");
+        println!("stopped with sets left: run the same command again to resume");
         130
     } else if o.failed > 0 {
         1

@@ -25,7 +25,7 @@ pub struct Executor {
     /// The base scenario file.
     pub base: PathBuf,
     /// Runs at a time.
-    pub parallel: usize,
+    pub jobs: usize,
     /// Rayon threads per run.
     pub threads: usize,
     /// Set by Ctrl-C: start no new run, forward the interrupt to the running ones.
@@ -41,7 +41,7 @@ pub struct Outcome {
     pub skipped: usize,
     /// Sets that failed.
     pub failed: usize,
-    /// Sets not started or stopped because of Ctrl-C.
+    /// Sets not started (Ctrl-C, `--max-runs`) or stopped by Ctrl-C: left for a resume.
     pub interrupted: usize,
 }
 
@@ -55,7 +55,7 @@ pub fn execute(
     let queue = Mutex::new(todo.into_iter().enumerate().collect::<VecDeque<_>>());
     let outcome = Mutex::new(Outcome::default());
     std::thread::scope(|scope| {
-        for _ in 0..ex.parallel.max(1) {
+        for _ in 0..ex.jobs.max(1) {
             scope.spawn(|| loop {
                 if ex.interrupt.load(Ordering::Relaxed) {
                     let left = queue.lock().map(|mut q| q.drain(..).count()).unwrap_or(0);
@@ -108,6 +108,7 @@ fn run_one(ex: &Executor, run: &PlannedRun) -> RunState {
                 status: "failed".into(),
                 error: Some(format!("{e:#}")),
                 exit_code: None,
+                wall_seconds: None,
             };
             let _ = write_record(&run.dir, &record);
             RunState::Failed(format!("{e:#}"))
@@ -152,12 +153,14 @@ fn spawn_and_wait(ex: &Executor, run: &PlannedRun) -> anyhow::Result<RunRecord> 
             status: "running".into(),
             error: None,
             exit_code: None,
+            wall_seconds: None,
         },
     )?;
     let log = |name: &str| {
         std::fs::File::create(dir.join(name))
             .map_err(|e| anyhow::anyhow!("{}: cannot create {name}: {e}", dir.display()))
     };
+    let start = Instant::now();
     let mut child = Command::new(&ex.exe)
         .args(&args)
         .stdin(Stdio::null())
@@ -198,6 +201,7 @@ fn spawn_and_wait(ex: &Executor, run: &PlannedRun) -> anyhow::Result<RunRecord> 
         status: status.into(),
         error,
         exit_code: code,
+        wall_seconds: Some(start.elapsed().as_secs_f64()),
     })
 }
 

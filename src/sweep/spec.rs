@@ -9,12 +9,13 @@ use std::fmt;
 use std::marker::PhantomData;
 use std::path::{Path, PathBuf};
 
-/// The metrics tabulated when a sweep file names none (summary.json fields).
+/// The metrics tabulated when a sweep file names none (summary.json fields). The
+/// table always adds the run's whole wall time (`wall_s`, from the sweep's run record).
 pub const DEFAULT_METRICS: [&str; 4] = [
     "bfe_mJ",
     "bfe_thesis_formula_mJ",
     "se_mJ_per_g",
-    "wall_seconds",
+    "bed_mass_g",
 ];
 
 /// A sweep file: `Sweep(base: ..., out: ..., mode: Grid({...}) | List([...]), ...)`.
@@ -36,9 +37,9 @@ pub struct Sweep {
     /// Overrides applied to every run before the set's own parameters.
     #[serde(default)]
     pub set: OrderedMap<Value>,
-    /// Runs at a time (separate processes).
+    /// Runs at a time (separate processes; `--jobs` overrides it).
     #[serde(default = "one")]
-    pub parallel: usize,
+    pub jobs: usize,
     /// summary.json fields to tabulate (dotted paths allowed, e.g. `fill.particles`).
     #[serde(default = "default_metrics")]
     pub metrics: Vec<String>,
@@ -153,10 +154,10 @@ pub fn parse(text: &str, path: &Path) -> Result<Sweep, SweepError> {
         })
 }
 
-/// Problems that need no base scenario: empty grids and lists, `parallel: 0`.
+/// Problems that need no base scenario: empty grids and lists, `jobs: 0`.
 fn check_shape(s: &Sweep) -> Result<(), String> {
-    if s.parallel == 0 {
-        return Err("parallel: 0 runs at a time is not allowed (use parallel: 1 or more)".into());
+    if s.jobs == 0 {
+        return Err("jobs: 0 runs at a time is not allowed (use jobs: 1 or more)".into());
     }
     if s.base.is_empty() {
         return Err("base: empty (name the base scenario file, relative to the sweep file)".into());

@@ -16,6 +16,9 @@ pub struct RunRecord {
     pub error: Option<String>,
     /// The run's exit code, when it ended.
     pub exit_code: Option<i32>,
+    /// Wall time of the whole run process (fill, settle and test), s.
+    #[serde(default)]
+    pub wall_seconds: Option<f64>,
 }
 
 /// File names inside a run folder.
@@ -65,6 +68,11 @@ fn read_json(path: &Path) -> Option<Value> {
     serde_json::from_slice(&std::fs::read(path).ok()?).ok()
 }
 
+/// The sweep's record of a run (`run.json`), if it has one.
+pub fn read_record(dir: &Path) -> Option<RunRecord> {
+    serde_json::from_slice(&std::fs::read(dir.join(RECORD)).ok()?).ok()
+}
+
 /// Reads a run's state. The skip rule lives here: a run is done when its summary.json
 /// parses, says "completed", and the scenario it ran equals the planned one.
 pub fn read_state(run: &PlannedRun) -> RunState {
@@ -77,9 +85,7 @@ pub fn read_state(run: &PlannedRun) -> RunState {
         .and_then(|s| s.get("status"))
         .and_then(Value::as_str)
         .map(str::to_string);
-    let record: Option<RunRecord> = std::fs::read(run.dir.join(RECORD))
-        .ok()
-        .and_then(|b| serde_json::from_slice(&b).ok());
+    let record = read_record(&run.dir);
     match (status.as_deref(), summary) {
         (Some("completed"), Some(s)) => {
             if stored_scenario_matches(run) {
@@ -125,6 +131,8 @@ pub struct Row {
     pub params: Vec<Option<Value>>,
     /// One cell per metric (None where the summary has no such field).
     pub metrics: Vec<Option<Value>>,
+    /// Wall time of the whole run process, s (None before it ended).
+    pub wall_s: Option<f64>,
     /// The status cell.
     pub status: String,
 }
@@ -176,6 +184,7 @@ pub fn build(runs: &[PlannedRun], metrics: &[String]) -> Table {
                     .iter()
                     .map(|m| summary.and_then(|s| lookup(s, m)).cloned())
                     .collect(),
+                wall_s: read_record(&r.dir).and_then(|rec| rec.wall_seconds),
                 status: state.status(),
             }
         })
@@ -201,6 +210,7 @@ impl Table {
         let mut head = vec!["index".to_string(), "run".to_string()];
         head.extend(self.param_columns.iter().cloned());
         head.extend(self.metric_columns.iter().cloned());
+        head.push("wall_s".into());
         head.push("status".into());
         let mut s = head.iter().map(|h| csv_cell(h)).collect::<Vec<_>>().join(",");
         s.push('\n');
@@ -209,6 +219,7 @@ impl Table {
             let text = |v: &Option<Value>| v.as_ref().map(value_text).unwrap_or_default();
             cells.extend(r.params.iter().map(text));
             cells.extend(r.metrics.iter().map(text));
+            cells.push(r.wall_s.map(|w| format!("{w:.3}")).unwrap_or_default());
             cells.push(r.status.clone());
             s.push_str(&cells.iter().map(|c| csv_cell(c)).collect::<Vec<_>>().join(","));
             s.push('\n');
@@ -232,6 +243,7 @@ impl Table {
         let mut head = vec!["#".to_string()];
         head.extend(self.param_columns.iter().map(|c| format!("`{c}`")));
         head.extend(self.metric_columns.iter().map(|m| metric_label(m)));
+        head.push("wall (s)".into());
         head.push("status".into());
         s.push_str(&format!("| {} |\n", head.join(" | ")));
         s.push_str(&format!("|{}\n", "---|".repeat(head.len())));
@@ -242,8 +254,10 @@ impl Table {
                 Some(Value::Number(n)) => n.as_f64().map(fmt_number).unwrap_or_else(|| n.to_string()),
                 Some(other) => value_text(other),
             };
-            cells.extend(r.params.iter().map(text));
+            // parameters as written in the sweep file, metrics to four digits
+            cells.extend(r.params.iter().map(|v| v.as_ref().map(value_text).unwrap_or_else(|| "—".into())));
             cells.extend(r.metrics.iter().map(text));
+            cells.push(r.wall_s.map(|w| format!("{w:.1}")).unwrap_or_else(|| "—".into()));
             cells.push(r.status.clone());
             let cells: Vec<String> = cells
                 .iter()
@@ -274,7 +288,8 @@ fn metric_label(m: &str) -> String {
         "bfe_mJ" => "BFE (mJ)".into(),
         "bfe_thesis_formula_mJ" => "BFE, thesis eq. 3.8 (mJ)".into(),
         "se_mJ_per_g" => "SE (mJ/g)".into(),
-        "wall_seconds" => "wall (s)".into(),
+        "wall_seconds" => "stepping wall (s)".into(),
+        "bed_mass_g" => "bed (g)".into(),
         other => format!("`{other}`"),
     }
 }
