@@ -147,8 +147,10 @@ fn a_stopped_sweep_resumes_skipping_the_finished_run_and_shards_collect_to_the_s
     assert_eq!(code, 0, "{text}");
     let names: Vec<String> = run_dirs(&sharded).iter().map(|d| d.file_name().unwrap().to_string_lossy()[..3].to_string()).collect();
     assert_eq!(names, ["000", "002"], "shard 0/2 runs the sets 0, 2");
+    assert!(text.contains("this invocation: 2 sets, 2 completed, 0 skipped"), "{text}");
     let (code, text) = sweep(&file, &sharded, &["--shard", "1/2"]);
     assert_eq!(code, 0, "{text}");
+    assert!(text.contains("this invocation: 1 sets, 1 completed, 0 skipped"), "shard 1/2 takes set 1 alone:\n{text}");
     let (code, text) = sweep(&file, &sharded, &["--collect"]);
     assert_eq!(code, 0, "{text}");
     assert!(text.contains("collected 3 parameter sets: 3 completed"), "{text}");

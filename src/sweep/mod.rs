@@ -175,3 +175,6 @@ pub fn cli(opts: &SweepOptions) -> anyhow::Result<u8> {
         0
     })
 }
+
+#[cfg(test)]
+mod tests;
