@@ -57,7 +57,10 @@ fn table(out: &Path) -> Vec<Vec<String>> {
     let text = std::fs::read_to_string(out.join("sweep.csv")).unwrap();
     let mut rows = text.lines().map(split_csv);
     let head = rows.next().unwrap();
-    let wall = head.iter().position(|h| h == "wall_s").expect("wall_s column");
+    let wall = head
+        .iter()
+        .position(|h| h == "wall_s")
+        .expect("wall_s column");
     std::iter::once(head)
         .chain(rows)
         .map(|mut r| {
@@ -96,22 +99,40 @@ fn a_stopped_sweep_resumes_skipping_the_finished_run_and_shards_collect_to_the_s
 
     // Stopped after its first run.
     let (code, text) = sweep(&file, &out, &["--max-runs", "1"]);
-    assert_eq!(code, 130, "a sweep stopped with sets left exits 130:\n{text}");
+    assert_eq!(
+        code, 130,
+        "a sweep stopped with sets left exits 130:\n{text}"
+    );
     let dirs = run_dirs(&out);
     assert_eq!(dirs.len(), 1, "only the first run started: {dirs:?}");
     let first = dirs[0].clone();
-    assert!(first.file_name().unwrap().to_string_lossy().starts_with("000_mu=0.3"));
+    assert!(first
+        .file_name()
+        .unwrap()
+        .to_string_lossy()
+        .starts_with("000_mu=0.3"));
     let t = table(&out);
-    assert_eq!(t.len(), 4, "header and one row per set even before they run: {t:?}");
+    assert_eq!(
+        t.len(),
+        4,
+        "header and one row per set even before they run: {t:?}"
+    );
     let status: Vec<&str> = t[1..].iter().map(|r| r.last().unwrap().as_str()).collect();
     assert_eq!(status, ["completed", "pending", "pending"]);
 
     // The second run as a killed process leaves it: started, no complete summary.
     let second = out.join("runs").join(run_name(&out, 1));
     std::fs::create_dir_all(&second).unwrap();
-    std::fs::write(second.join("run.json"), r#"{"status":"running","error":null,"exit_code":null}"#).unwrap();
+    std::fs::write(
+        second.join("run.json"),
+        r#"{"status":"running","error":null,"exit_code":null}"#,
+    )
+    .unwrap();
     std::fs::write(second.join("log.csv"), "half a log").unwrap();
-    assert_eq!(table_status(&out, &file), ["completed", "unfinished", "pending"]);
+    assert_eq!(
+        table_status(&out, &file),
+        ["completed", "unfinished", "pending"]
+    );
 
     // Resume: the finished run is skipped with its files untouched.
     let marker = first.join("marker.txt");
@@ -121,12 +142,23 @@ fn a_stopped_sweep_resumes_skipping_the_finished_run_and_shards_collect_to_the_s
     let record = std::fs::read(first.join("run.json")).unwrap();
     let (code, text) = sweep(&file, &out, &[]);
     assert_eq!(code, 0, "{text}");
-    assert!(text.contains("2 to run here (1 completed before, skipped)"), "{text}");
-    assert_eq!(modified(&summary), mtime, "the skipped run's summary was rewritten");
+    assert!(
+        text.contains("2 to run here (1 completed before, skipped)"),
+        "{text}"
+    );
+    assert_eq!(
+        modified(&summary),
+        mtime,
+        "the skipped run's summary was rewritten"
+    );
     assert_eq!(std::fs::read(&summary).unwrap(), bytes);
     assert_eq!(std::fs::read(first.join("run.json")).unwrap(), record);
     assert!(marker.exists(), "the skipped run's folder was cleared");
-    assert_ne!(std::fs::read_to_string(second.join("log.csv")).unwrap(), "half a log", "the unfinished run was not rerun");
+    assert_ne!(
+        std::fs::read_to_string(second.join("log.csv")).unwrap(),
+        "half a log",
+        "the unfinished run was not rerun"
+    );
     let whole = table(&out);
     assert_eq!(whole.len(), 4);
     let head = &whole[0];
@@ -136,25 +168,48 @@ fn a_stopped_sweep_resumes_skipping_the_finished_run_and_shards_collect_to_the_s
         assert_eq!(r[col("particles_final")], "40");
         assert_eq!(r[col("steps")], "2000");
     }
-    let mus: Vec<&str> = whole[1..].iter().map(|r| r[col("materials.powder.mu")].as_str()).collect();
+    let mus: Vec<&str> = whole[1..]
+        .iter()
+        .map(|r| r[col("materials.powder.mu")].as_str())
+        .collect();
     assert_eq!(mus, ["0.3", "0.5", "0.75"]);
     let md = std::fs::read_to_string(out.join("sweep.md")).unwrap();
-    assert_eq!(md.lines().filter(|l| l.ends_with("| completed |")).count(), 3, "{md}");
+    assert_eq!(
+        md.lines().filter(|l| l.ends_with("| completed |")).count(),
+        3,
+        "{md}"
+    );
 
     // Two shards (every second set each) and --collect give the same table.
     let sharded = tmp.path().join("sharded");
     let (code, text) = sweep(&file, &sharded, &["--shard", "0/2"]);
     assert_eq!(code, 0, "{text}");
-    let names: Vec<String> = run_dirs(&sharded).iter().map(|d| d.file_name().unwrap().to_string_lossy()[..3].to_string()).collect();
+    let names: Vec<String> = run_dirs(&sharded)
+        .iter()
+        .map(|d| d.file_name().unwrap().to_string_lossy()[..3].to_string())
+        .collect();
     assert_eq!(names, ["000", "002"], "shard 0/2 runs the sets 0, 2");
-    assert!(text.contains("this invocation: 2 sets, 2 completed, 0 skipped"), "{text}");
+    assert!(
+        text.contains("this invocation: 2 sets, 2 completed, 0 skipped"),
+        "{text}"
+    );
     let (code, text) = sweep(&file, &sharded, &["--shard", "1/2"]);
     assert_eq!(code, 0, "{text}");
-    assert!(text.contains("this invocation: 1 sets, 1 completed, 0 skipped"), "shard 1/2 takes set 1 alone:\n{text}");
+    assert!(
+        text.contains("this invocation: 1 sets, 1 completed, 0 skipped"),
+        "shard 1/2 takes set 1 alone:\n{text}"
+    );
     let (code, text) = sweep(&file, &sharded, &["--collect"]);
     assert_eq!(code, 0, "{text}");
-    assert!(text.contains("collected 3 parameter sets: 3 completed"), "{text}");
-    assert_eq!(table(&sharded), whole, "sharded + collected table differs from the unsharded one");
+    assert!(
+        text.contains("collected 3 parameter sets: 3 completed"),
+        "{text}"
+    );
+    assert_eq!(
+        table(&sharded),
+        whole,
+        "sharded + collected table differs from the unsharded one"
+    );
 }
 
 /// The folder name of set `index` (from the planned runs, as the sweep names it).
@@ -166,7 +221,10 @@ fn run_name(out: &Path, index: usize) -> String {
 fn table_status(out: &Path, file: &Path) -> Vec<String> {
     let (code, text) = sweep(file, out, &["--collect"]);
     assert_eq!(code, 0, "{text}");
-    table(out)[1..].iter().map(|r| r.last().unwrap().clone()).collect()
+    table(out)[1..]
+        .iter()
+        .map(|r| r.last().unwrap().clone())
+        .collect()
 }
 
 fn modified(p: &Path) -> std::time::SystemTime {
@@ -200,11 +258,21 @@ fn bad_sweep_files_get_errors_naming_the_file_the_field_and_the_fix() {
     let cases: [(&str, &[&str]); 7] = [
         (
             r#"Sweep(base: "BASE", out: "o", mode: Grid({"materials.powder.muu": [0.3]}))"#,
-            &["bad.ron", "mode.Grid[\"materials.powder.muu\"]", "no field `muu`", "--set"],
+            &[
+                "bad.ron",
+                "mode.Grid[\"materials.powder.muu\"]",
+                "no field `muu`",
+                "--set",
+            ],
         ),
         (
             r#"Sweep(base: "BASE", out: "o", mode: Grid({"materials.powder.mu": []}))"#,
-            &["bad.ron", "mode.Grid[\"materials.powder.mu\"]", "empty list of values", "at least one value"],
+            &[
+                "bad.ron",
+                "mode.Grid[\"materials.powder.mu\"]",
+                "empty list of values",
+                "at least one value",
+            ],
         ),
         (
             r#"Sweep(base: "BASE", out: "o", mode: List([]))"#,
@@ -212,19 +280,37 @@ fn bad_sweep_files_get_errors_naming_the_file_the_field_and_the_fix() {
         ),
         (
             r#"Sweep(base: "BASE", out: "o", mode: List([{"seed": 2}, {"time.durration": 1.0}]))"#,
-            &["bad.ron", "mode.List[1][\"time.durration\"]", "no field `durration`"],
+            &[
+                "bad.ron",
+                "mode.List[1][\"time.durration\"]",
+                "no field `durration`",
+            ],
         ),
         (
             r#"Sweep(base: "BASE", out: "o", set: {"physics.gravityy": 1}, mode: List([{"seed": 2}]))"#,
-            &["bad.ron", "set[\"physics.gravityy\"]", "no field `gravityy`"],
+            &[
+                "bad.ron",
+                "set[\"physics.gravityy\"]",
+                "no field `gravityy`",
+            ],
         ),
         (
             r#"Sweep(base: "BASE", out: "o", mode: List([{"time.duration": -1.0}]))"#,
-            &["bad.ron", "parameter set 0", "invalid scenario", "time.duration"],
+            &[
+                "bad.ron",
+                "parameter set 0",
+                "invalid scenario",
+                "time.duration",
+            ],
         ),
         (
             r#"Sweep(base: "nowhere.ron", out: "o", mode: List([{"seed": 2}]))"#,
-            &["bad.ron", "base", "nowhere.ron", "relative to the sweep file"],
+            &[
+                "bad.ron",
+                "base",
+                "nowhere.ron",
+                "relative to the sweep file",
+            ],
         ),
     ];
     for (text, wanted) in cases {
@@ -234,7 +320,15 @@ fn bad_sweep_files_get_errors_naming_the_file_the_field_and_the_fix() {
         }
     }
     let e = error_of("Scenario(name: \"x\")");
-    assert!(e.contains("powdersim run"), "a scenario given as a sweep: {e}");
-    let e = powdersim::sweep::Shard::parse("2/2").unwrap_err().to_string();
-    assert!(e.contains("below the count 2") && e.contains("SLURM_ARRAY_TASK_ID"), "{e}");
+    assert!(
+        e.contains("powdersim run"),
+        "a scenario given as a sweep: {e}"
+    );
+    let e = powdersim::sweep::Shard::parse("2/2")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("below the count 2") && e.contains("SLURM_ARRAY_TASK_ID"),
+        "{e}"
+    );
 }

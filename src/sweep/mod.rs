@@ -104,7 +104,12 @@ pub fn run(opts: &SweepOptions) -> anyhow::Result<SweepReport> {
         let threads = opts.threads.unwrap_or((cores / jobs).max(1));
         let shard = opts
             .shard
-            .map(|sh| format!(", shard {}/{} (index ≡ {} mod {})", sh.index, sh.count, sh.index, sh.count))
+            .map(|sh| {
+                format!(
+                    ", shard {}/{} (index ≡ {} mod {})",
+                    sh.index, sh.count, sh.index, sh.count
+                )
+            })
             .unwrap_or_default();
         println!(
             "sweep {}: {} parameter sets{shard}; {} to run here ({} completed before, skipped), {jobs} at a time, {threads} thread(s) each",

@@ -249,7 +249,12 @@ pub fn expand_wildcards(tree: &Value, path: &str) -> Result<Vec<String>, String>
         return Ok(vec![path.to_string()]);
     }
     let mut out = Vec::new();
-    walk(tree, &path.split('.').collect::<Vec<_>>(), String::new(), &mut out)?;
+    walk(
+        tree,
+        &path.split('.').collect::<Vec<_>>(),
+        String::new(),
+        &mut out,
+    )?;
     Ok(out)
 }
 
@@ -267,7 +272,9 @@ fn walk(node: &Value, segs: &[&str], prefix: String, out: &mut Vec<String>) -> R
     };
     if *seg == "*" {
         let Value::Object(m) = node else {
-            return Err(format!("`*` after `{prefix}` stands where there is no map of fields"));
+            return Err(format!(
+                "`*` after `{prefix}` stands where there is no map of fields"
+            ));
         };
         if m.is_empty() {
             return Err(format!("`*` after `{prefix}`: the map is empty"));
@@ -290,7 +297,11 @@ fn walk(node: &Value, segs: &[&str], prefix: String, out: &mut Vec<String>) -> R
         Some(n) => walk(n, rest, join(seg), out),
         None => Err(format!(
             "no field `{seg}` under `{}`",
-            if prefix.is_empty() { "the top level" } else { &prefix }
+            if prefix.is_empty() {
+                "the top level"
+            } else {
+                &prefix
+            }
         )),
     }
 }

@@ -46,11 +46,7 @@ pub struct Outcome {
 }
 
 /// Runs `todo` (sets not done yet), calling `after_each` (under a lock) after each run.
-pub fn execute(
-    ex: &Executor,
-    todo: Vec<&PlannedRun>,
-    after_each: &(dyn Fn() + Sync),
-) -> Outcome {
+pub fn execute(ex: &Executor, todo: Vec<&PlannedRun>, after_each: &(dyn Fn() + Sync)) -> Outcome {
     let total = todo.len();
     let queue = Mutex::new(todo.into_iter().enumerate().collect::<VecDeque<_>>());
     let outcome = Mutex::new(Outcome::default());
@@ -67,8 +63,17 @@ pub fn execute(
                 let Some((k, run)) = queue.lock().ok().and_then(|mut q| q.pop_front()) else {
                     return;
                 };
-                let name = run.dir.file_name().unwrap_or_default().to_string_lossy().into_owned();
-                println!("[{}/{total}] {name}: started ({})", k + 1, describe(&run.set));
+                let name = run
+                    .dir
+                    .file_name()
+                    .unwrap_or_default()
+                    .to_string_lossy()
+                    .into_owned();
+                println!(
+                    "[{}/{total}] {name}: started ({})",
+                    k + 1,
+                    describe(&run.set)
+                );
                 let start = Instant::now();
                 let state = run_one(ex, run);
                 let secs = start.elapsed().as_secs_f64();
@@ -81,7 +86,11 @@ pub fn execute(
                     RunState::Interrupted => o.interrupted += 1,
                     _ => o.failed += 1,
                 }
-                println!("[{}/{total}] {name}: {} after {secs:.1} s", k + 1, state.status());
+                println!(
+                    "[{}/{total}] {name}: {} after {secs:.1} s",
+                    k + 1,
+                    state.status()
+                );
                 after_each();
                 drop(o);
             });
@@ -127,7 +136,10 @@ fn spawn_and_wait(ex: &Executor, run: &PlannedRun) -> anyhow::Result<RunRecord> 
     for stale in [SUMMARY, RECORD] {
         let _ = std::fs::remove_file(dir.join(stale));
     }
-    write_atomic(&dir.join(SCENARIO), &serde_json::to_vec_pretty(&run.scenario)?)?;
+    write_atomic(
+        &dir.join(SCENARIO),
+        &serde_json::to_vec_pretty(&run.scenario)?,
+    )?;
     let mut args: Vec<String> = vec![
         "run".into(),
         ex.base.display().to_string(),
@@ -187,7 +199,9 @@ fn spawn_and_wait(ex: &Executor, run: &PlannedRun) -> anyhow::Result<RunRecord> 
     let (status, error) = match (code, summary_status.as_deref()) {
         (Some(0), Some("completed")) => ("completed", None),
         (_, Some("interrupted")) | (Some(130), _) => ("interrupted", None),
-        (_, Some(s)) if s.starts_with("failed") => ("failed", Some(s.trim_start_matches("failed: ").to_string())),
+        (_, Some(s)) if s.starts_with("failed") => {
+            ("failed", Some(s.trim_start_matches("failed: ").to_string()))
+        }
         _ => (
             "failed",
             Some(format!(
@@ -225,8 +239,16 @@ fn forward_interrupt(pid: u32) {
 /// three lines), joined on one line.
 fn stderr_tail(path: &Path) -> String {
     let text = std::fs::read_to_string(path).unwrap_or_default();
-    let lines: Vec<&str> = text.lines().map(str::trim).filter(|l| !l.is_empty()).collect();
-    let errors: Vec<&str> = lines.iter().copied().filter(|l| l.starts_with("error")).collect();
+    let lines: Vec<&str> = text
+        .lines()
+        .map(str::trim)
+        .filter(|l| !l.is_empty())
+        .collect();
+    let errors: Vec<&str> = lines
+        .iter()
+        .copied()
+        .filter(|l| l.starts_with("error"))
+        .collect();
     let picked = if errors.is_empty() {
         lines[lines.len().saturating_sub(3)..].to_vec()
     } else {
@@ -244,7 +266,10 @@ fn stderr_tail(path: &Path) -> String {
 
 /// Quotes an argument for a POSIX shell when it needs it.
 fn shell_quote(a: &str) -> String {
-    if !a.is_empty() && a.chars().all(|c| c.is_ascii_alphanumeric() || "-_./=:,+".contains(c)) {
+    if !a.is_empty()
+        && a.chars()
+            .all(|c| c.is_ascii_alphanumeric() || "-_./=:,+".contains(c))
+    {
         a.to_string()
     } else {
         format!("'{}'", a.replace('\'', "'\\''"))

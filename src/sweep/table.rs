@@ -175,10 +175,20 @@ pub fn build(runs: &[PlannedRun], metrics: &[String]) -> Table {
             };
             Row {
                 index: r.set.index,
-                run: r.dir.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default(),
+                run: r
+                    .dir
+                    .file_name()
+                    .map(|n| n.to_string_lossy().into_owned())
+                    .unwrap_or_default(),
                 params: param_columns
                     .iter()
-                    .map(|c| r.set.params.iter().find(|(p, _)| p == c).map(|(_, v)| v.clone()))
+                    .map(|c| {
+                        r.set
+                            .params
+                            .iter()
+                            .find(|(p, _)| p == c)
+                            .map(|(_, v)| v.clone())
+                    })
                     .collect(),
                 metrics: metrics
                     .iter()
@@ -212,7 +222,11 @@ impl Table {
         head.extend(self.metric_columns.iter().cloned());
         head.push("wall_s".into());
         head.push("status".into());
-        let mut s = head.iter().map(|h| csv_cell(h)).collect::<Vec<_>>().join(",");
+        let mut s = head
+            .iter()
+            .map(|h| csv_cell(h))
+            .collect::<Vec<_>>()
+            .join(",");
         s.push('\n');
         for r in &self.rows {
             let mut cells = vec![r.index.to_string(), r.run.clone()];
@@ -221,7 +235,13 @@ impl Table {
             cells.extend(r.metrics.iter().map(text));
             cells.push(r.wall_s.map(|w| format!("{w:.3}")).unwrap_or_default());
             cells.push(r.status.clone());
-            s.push_str(&cells.iter().map(|c| csv_cell(c)).collect::<Vec<_>>().join(","));
+            s.push_str(
+                &cells
+                    .iter()
+                    .map(|c| csv_cell(c))
+                    .collect::<Vec<_>>()
+                    .join(","),
+            );
             s.push('\n');
         }
         s
@@ -230,7 +250,11 @@ impl Table {
     /// The table as markdown, under a heading with the sweep's name and counts.
     pub fn to_markdown(&self, name: &str, description: &str, base: &str) -> String {
         let done = self.rows.iter().filter(|r| r.status == "completed").count();
-        let failed = self.rows.iter().filter(|r| r.status.starts_with("failed")).count();
+        let failed = self
+            .rows
+            .iter()
+            .filter(|r| r.status.starts_with("failed"))
+            .count();
         let mut s = format!("# Sweep {name}\n\n");
         if !description.is_empty() {
             s.push_str(&format!("{description}\n\n"));
@@ -251,13 +275,23 @@ impl Table {
             let mut cells = vec![r.index.to_string()];
             let text = |v: &Option<Value>| match v {
                 None => "—".to_string(),
-                Some(Value::Number(n)) => n.as_f64().map(fmt_number).unwrap_or_else(|| n.to_string()),
+                Some(Value::Number(n)) => {
+                    n.as_f64().map(fmt_number).unwrap_or_else(|| n.to_string())
+                }
                 Some(other) => value_text(other),
             };
             // parameters as written in the sweep file, metrics to four digits
-            cells.extend(r.params.iter().map(|v| v.as_ref().map(value_text).unwrap_or_else(|| "—".into())));
+            cells.extend(
+                r.params
+                    .iter()
+                    .map(|v| v.as_ref().map(value_text).unwrap_or_else(|| "—".into())),
+            );
             cells.extend(r.metrics.iter().map(text));
-            cells.push(r.wall_s.map(|w| format!("{w:.1}")).unwrap_or_else(|| "—".into()));
+            cells.push(
+                r.wall_s
+                    .map(|w| format!("{w:.1}"))
+                    .unwrap_or_else(|| "—".into()),
+            );
             cells.push(r.status.clone());
             let cells: Vec<String> = cells
                 .iter()
@@ -269,9 +303,18 @@ impl Table {
     }
 
     /// Writes DIR/sweep.csv and DIR/sweep.md, each atomically (temporary file, rename).
-    pub fn write(&self, dir: &Path, name: &str, description: &str, base: &str) -> anyhow::Result<()> {
+    pub fn write(
+        &self,
+        dir: &Path,
+        name: &str,
+        description: &str,
+        base: &str,
+    ) -> anyhow::Result<()> {
         std::fs::create_dir_all(dir).map_err(|e| {
-            anyhow::anyhow!("{}: cannot create the sweep folder: {e} (choose a writable `out`)", dir.display())
+            anyhow::anyhow!(
+                "{}: cannot create the sweep folder: {e} (choose a writable `out`)",
+                dir.display()
+            )
         })?;
         write_atomic(&dir.join("sweep.csv"), self.to_csv().as_bytes())?;
         write_atomic(

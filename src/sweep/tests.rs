@@ -9,7 +9,9 @@ use std::path::Path;
 
 fn grid(axes: &[(&str, Vec<Value>)]) -> SweepMode {
     SweepMode::Grid(OrderedMap(
-        axes.iter().map(|(k, v)| (k.to_string(), v.clone())).collect(),
+        axes.iter()
+            .map(|(k, v)| (k.to_string(), v.clone()))
+            .collect(),
     ))
 }
 
@@ -23,23 +25,37 @@ fn a_grid_is_the_cartesian_product_with_the_first_parameter_slowest() {
         .iter()
         .map(|s| (s.index, s.params[0].1.clone(), s.params[1].1.clone()))
         .collect();
-    let want: Vec<(usize, Value, Value)> = [(1, "x"), (1, "y"), (1, "z"), (2, "x"), (2, "y"), (2, "z")]
-        .iter()
-        .enumerate()
-        .map(|(i, (a, b))| (i, json!(a), json!(b)))
-        .collect();
+    let want: Vec<(usize, Value, Value)> =
+        [(1, "x"), (1, "y"), (1, "z"), (2, "x"), (2, "y"), (2, "z")]
+            .iter()
+            .enumerate()
+            .map(|(i, (a, b))| (i, json!(a), json!(b)))
+            .collect();
     assert_eq!(got, want);
-    assert!(sets.iter().all(|s| s.params[0].0 == "a" && s.params[1].0 == "b"));
+    assert!(sets
+        .iter()
+        .all(|s| s.params[0].0 == "a" && s.params[1].0 == "b"));
 }
 
 #[test]
 fn a_list_keeps_its_sets_and_their_order() {
     let m = |pairs: &[(&str, f64)]| {
-        OrderedMap(pairs.iter().map(|(k, v)| (k.to_string(), json!(v))).collect())
+        OrderedMap(
+            pairs
+                .iter()
+                .map(|(k, v)| (k.to_string(), json!(v)))
+                .collect(),
+        )
     };
-    let sets = expand(&SweepMode::List(vec![m(&[("b", 1.0), ("a", 2.0)]), m(&[("c", 3.0)])]));
+    let sets = expand(&SweepMode::List(vec![
+        m(&[("b", 1.0), ("a", 2.0)]),
+        m(&[("c", 3.0)]),
+    ]));
     assert_eq!(sets.len(), 2);
-    assert_eq!(sets[0].params, vec![("b".into(), json!(1.0)), ("a".into(), json!(2.0))]);
+    assert_eq!(
+        sets[0].params,
+        vec![("b".into(), json!(1.0)), ("a".into(), json!(2.0))]
+    );
     assert_eq!((sets[1].index, sets[1].params[0].0.as_str()), (1, "c"));
 }
 
@@ -60,7 +76,10 @@ fn shards_split_the_sets_into_disjoint_strides_that_cover_them_all() {
     }
     for bad in ["2/2", "1/0", "x/2", "3", "-1/2"] {
         let e = Shard::parse(bad).unwrap_err().to_string();
-        assert!(e.contains("--shard") && e.contains("e.g. --shard 0/4"), "{bad}: {e}");
+        assert!(
+            e.contains("--shard") && e.contains("e.g. --shard 0/4"),
+            "{bad}: {e}"
+        );
     }
 }
 
@@ -68,7 +87,10 @@ fn shards_split_the_sets_into_disjoint_strides_that_cover_them_all() {
 fn folder_names_carry_the_index_and_values_and_change_with_them() {
     let set = |index, v: Value| ParamSet {
         index,
-        params: vec![("materials.*.mu".into(), v), ("physics.integrator".into(), json!("Verlet"))],
+        params: vec![
+            ("materials.*.mu".into(), v),
+            ("physics.integrator".into(), json!("Verlet")),
+        ],
     };
     let a = set(3, json!(0.05)).folder_name();
     assert!(a.starts_with("003_mu=0.05,integrator=Verlet_"), "{a}");
@@ -85,7 +107,8 @@ fn folder_names_carry_the_index_and_values_and_change_with_them() {
 
 #[test]
 fn a_star_expands_over_the_keys_of_a_map_and_a_bad_segment_is_named() {
-    let tree = json!({"materials": {"a": {"mu": 1}, "b": {"mu": 2}}, "particles": {"Fill": {"count": 3}}});
+    let tree =
+        json!({"materials": {"a": {"mu": 1}, "b": {"mu": 2}}, "particles": {"Fill": {"count": 3}}});
     assert_eq!(
         expand_wildcards(&tree, "materials.*.mu").unwrap(),
         ["materials.a.mu", "materials.b.mu"]
@@ -100,16 +123,35 @@ fn a_star_expands_over_the_keys_of_a_map_and_a_bad_segment_is_named() {
 #[test]
 fn the_file_is_parsed_in_order_and_bad_shapes_are_refused() {
     let p = Path::new("s.ron");
-    let s = parse(r#"Sweep(base: "b.ron", out: "o", jobs: 2, mode: Grid({"z": [1], "a": [2, 3]}))"#, p).unwrap();
+    let s = parse(
+        r#"Sweep(base: "b.ron", out: "o", jobs: 2, mode: Grid({"z": [1], "a": [2, 3]}))"#,
+        p,
+    )
+    .unwrap();
     assert_eq!(s.jobs, 2);
     match &s.mode {
-        SweepMode::Grid(g) => assert_eq!(g.0.iter().map(|(k, _)| k.as_str()).collect::<Vec<_>>(), ["z", "a"]),
+        SweepMode::Grid(g) => assert_eq!(
+            g.0.iter().map(|(k, _)| k.as_str()).collect::<Vec<_>>(),
+            ["z", "a"]
+        ),
         other => panic!("{other:?}"),
     }
-    let e = parse(r#"Sweep(base: "b", out: "o", mode: Grid({"a": [1], "a": [2]}))"#, p).unwrap_err();
+    let e = parse(
+        r#"Sweep(base: "b", out: "o", mode: Grid({"a": [1], "a": [2]}))"#,
+        p,
+    )
+    .unwrap_err();
     assert!(e.0.contains("given twice"), "{}", e.0);
-    let e = parse(r#"Sweep(base: "b", out: "o", parallel: 2, mode: List([]))"#, p).unwrap_err();
-    assert!(e.0.starts_with("s.ron:1:") && e.0.contains("parallel"), "{}", e.0);
+    let e = parse(
+        r#"Sweep(base: "b", out: "o", parallel: 2, mode: List([]))"#,
+        p,
+    )
+    .unwrap_err();
+    assert!(
+        e.0.starts_with("s.ron:1:") && e.0.contains("parallel"),
+        "{}",
+        e.0
+    );
 }
 
 #[test]
@@ -133,8 +175,14 @@ fn the_tables_quote_csv_cells_and_mark_missing_markdown_cells() {
          0,\"000_mu=0.3,e=1_abc\",0.3,733.41234,,12.250,\"failed: x, \"\"y\"\"\"\n"
     );
     let md = t.to_markdown("n", "", "b.ron");
-    assert!(md.contains("| 0 | 0.3 | 733.4 | — | 12.2 | failed: x, \"y\" |"), "{md}");
-    assert!(md.contains("| # | `materials.powder.mu` | BFE (mJ) | SE (mJ/g) | wall (s) | status |"), "{md}");
+    assert!(
+        md.contains("| 0 | 0.3 | 733.4 | — | 12.2 | failed: x, \"y\" |"),
+        "{md}"
+    );
+    assert!(
+        md.contains("| # | `materials.powder.mu` | BFE (mJ) | SE (mJ/g) | wall (s) | status |"),
+        "{md}"
+    );
 }
 
 #[test]
