@@ -4,12 +4,14 @@
 //!
 //! - [`spec`]: the sweep file format;
 //! - [`plan`]: parameter sets, run folder names, shards, checks against the base;
-//! - [`table`]: each run's state on disk (the skip rule) and the tables;
+//! - [`state`]: each run's state on disk (the skip rule);
+//! - [`table`]: the tables;
 //! - [`runner`]: the child processes.
 
 pub mod plan;
 pub mod runner;
 pub mod spec;
+pub mod state;
 pub mod table;
 
 pub use plan::{expand, ParamSet, PlannedRun, Shard};

@@ -8,7 +8,7 @@
 //! the run by hand with exactly the code path the sweep used.
 
 use super::plan::{describe, PlannedRun};
-use super::table::{self, read_state, RunRecord, RunState, RECORD, SCENARIO, SUMMARY};
+use super::state::{self, read_state, RunRecord, RunState, RECORD, SCENARIO, SUMMARY};
 use crate::io::write_atomic;
 use std::collections::VecDeque;
 use std::path::{Path, PathBuf};
@@ -278,5 +278,5 @@ fn shell_quote(a: &str) -> String {
 
 /// Whether a run is skipped on resume (its summary is complete and its scenario current).
 pub fn is_done(run: &PlannedRun) -> bool {
-    table::read_state(run).is_done()
+    state::read_state(run).is_done()
 }
