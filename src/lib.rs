@@ -15,6 +15,7 @@ pub mod mesh_cmd;
 pub mod plot;
 pub mod run;
 pub mod scenario;
+pub mod sweep;
 
 pub use powdersim_plugins as plugins;
 pub use powdersim_systems as systems;

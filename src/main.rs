@@ -82,6 +82,32 @@ enum Command {
         /// GFX Control.in (default: the thesis's appendix A.1 values).
         control: Option<PathBuf>,
     },
+    /// Run a grid or a list of parameter sets over a base scenario (resumable; README "Sweeps").
+    Sweep {
+        /// Sweep file (RON, `Sweep(...)`).
+        sweep: PathBuf,
+        /// Runs at a time (default: the file's `jobs`, else 1).
+        #[arg(long, short = 'j')]
+        jobs: Option<usize>,
+        /// Run only the sets whose index ≡ I (mod N), I from 0 (Slurm: $SLURM_ARRAY_TASK_ID/$SLURM_ARRAY_TASK_COUNT).
+        #[arg(long, value_name = "I/N")]
+        shard: Option<String>,
+        /// Rebuild sweep.csv and sweep.md from the runs' folders without running anything.
+        #[arg(long, conflicts_with = "shard")]
+        collect: bool,
+        /// Threads per run (default: the cores divided by the runs at a time).
+        #[arg(long)]
+        threads: Option<usize>,
+        /// Output folder (default: the file's `out`).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Override a scenario field in every run, after the file's `set` (repeatable).
+        #[arg(long = "set", value_name = "PATH=VALUE")]
+        sets: Vec<String>,
+        /// Start at most N runs, then stop with exit code 130 (resume with the same command).
+        #[arg(long, value_name = "N")]
+        max_runs: Option<usize>,
+    },
     /// Write a procedural tester mesh as STL (in mm) to view it or replace it by a CAD file.
     Mesh {
         /// Which mesh (lengths in mm).
@@ -280,6 +306,32 @@ fn real_main(cli: Cli) -> anyhow::Result<ExitCode> {
             }
             print!("{}", imp.to_ron());
             Ok(ExitCode::SUCCESS)
+        }
+        Command::Sweep {
+            sweep,
+            jobs,
+            shard,
+            collect,
+            threads,
+            out,
+            sets,
+            max_runs,
+        } => {
+            let opts = powdersim::sweep::SweepOptions {
+                file: sweep,
+                jobs,
+                shard: shard
+                    .map(|s| powdersim::sweep::Shard::parse(&s))
+                    .transpose()?,
+                collect,
+                threads,
+                out,
+                sets,
+                max_runs,
+                exe: std::env::current_exe()?,
+                interrupt: Arc::new(AtomicBool::new(false)),
+            };
+            Ok(ExitCode::from(powdersim::sweep::cli(&opts)?))
         }
         Command::Mesh { kind } => {
             println!("{}", powdersim::mesh_cmd::run(&kind)?);
