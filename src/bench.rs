@@ -154,6 +154,8 @@ pub fn bench_scenario(n: usize, seed: u64, blade: bool) -> Scenario {
         output: OutputSpec {
             log_interval: 0.0,
             restart_interval: None,
+            vtk: None,
+            ensight: None,
         },
         tester: None,
     }

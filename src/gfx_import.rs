@@ -194,6 +194,8 @@ pub fn import(
         output: OutputSpec {
             log_interval: c.log_interval,
             restart_interval: (c.restart_interval > 0.0).then_some(c.restart_interval),
+            vtk: None,
+            ensight: None,
         },
         tester: None,
     };

@@ -9,6 +9,8 @@ pub mod ft4_report;
 pub mod gfx_import;
 pub mod io;
 pub mod mesh_cmd;
+pub mod outputs;
+pub mod render;
 pub mod run;
 pub mod scenario;
 

@@ -82,6 +82,27 @@ enum Command {
         /// GFX Control.in (default: the thesis's appendix A.1 values).
         control: Option<PathBuf>,
     },
+    /// Draw one frame of a run's VTK series (DIR/vtk/) as a PNG, without a display: the
+    /// vessel cut open, the blade and the particles coloured by speed.
+    Render {
+        /// The run's output folder (or its vtk/ folder).
+        dir: PathBuf,
+        /// Simulated time to draw, s (the nearest frame; default: the last).
+        #[arg(long)]
+        time: Option<f64>,
+        /// The PNG to write.
+        #[arg(long)]
+        out: PathBuf,
+        /// Picture width, pixels.
+        #[arg(long, default_value_t = 900)]
+        width: u32,
+        /// Picture height, pixels.
+        #[arg(long, default_value_t = 800)]
+        height: u32,
+        /// Draw every particle (by default the bed is cut open with the vessel).
+        #[arg(long)]
+        whole_bed: bool,
+    },
     /// Write a procedural tester mesh as STL (in mm) to view it or replace it by a CAD file.
     Mesh {
         /// Which mesh (lengths in mm).
@@ -178,6 +199,22 @@ fn real_main(cli: Cli) -> anyhow::Result<ExitCode> {
                     out.join("ft4.csv").display()
                 );
             }
+            let (vtk, ensight) = s.visual_frames;
+            if vtk > 0 {
+                println!(
+                    "VTK series ({vtk} frames, open in ParaView): {}",
+                    out.join("vtk/particles.pvd").display()
+                );
+            }
+            if ensight > 0 {
+                println!(
+                    "EnSight 6 case ({ensight} steps): {}",
+                    out.join("ensight/ensight.case").display()
+                );
+            }
+            if s.status.starts_with("failed") {
+                eprintln!("error: {}", s.status);
+            }
             println!("outputs in {}", out.display());
             Ok(match s.status.as_str() {
                 "completed" => ExitCode::SUCCESS,
@@ -259,6 +296,25 @@ fn real_main(cli: Cli) -> anyhow::Result<ExitCode> {
                 eprintln!("warning: {w}");
             }
             print!("{}", imp.to_ron());
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Render {
+            dir,
+            time,
+            out,
+            width,
+            height,
+            whole_bed,
+        } => {
+            let opts = powdersim::render::RenderOptions {
+                dir,
+                time,
+                width,
+                height,
+                whole_bed,
+            };
+            let t = powdersim::render::render(&opts, &out)?;
+            println!("{} (t = {t} s, {width}×{height})", out.display());
             Ok(ExitCode::SUCCESS)
         }
         Command::Mesh { kind } => {

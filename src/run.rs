@@ -3,12 +3,14 @@
 
 use crate::app::{build, BuiltApp};
 use crate::io::write_atomic;
+use crate::outputs::RunOutputs;
 use crate::scenario::{LoadedScenario, ParticleSource, SettleSpec};
 use bevy_ecs::prelude::*;
 use powdersim_plugins::EnabledPlugins;
 use powdersim_systems::checks::Halt;
 use powdersim_systems::components::{Mass, Particle, Position, Radius, Velocity};
 use powdersim_systems::neighbour::system::ContactLists;
+use powdersim_systems::output::OutputError;
 use powdersim_systems::resources::{Counters, Integrator, PhysicsSettings, Priming, SimTime};
 use powdersim_systems::restart;
 use powdersim_systems::sets::Step;
@@ -93,6 +95,9 @@ pub struct Summary {
     /// The FT4 flow energies, when the scenario has the FT4 tester.
     #[serde(flatten)]
     pub ft4: Option<crate::ft4_report::Ft4Report>,
+    /// (VTK frames, EnSight steps) written; not in summary.json (its format is fixed).
+    #[serde(skip)]
+    pub visual_frames: (usize, usize),
 }
 
 /// A simulation being driven.
@@ -240,6 +245,11 @@ impl Simulation {
     }
 }
 
+/// The run status for a visual output that could not be written.
+fn output_failure(e: &OutputError) -> String {
+    format!("failed: output: {e} (the run stopped there; restart from restart.json once fixed)")
+}
+
 fn progress_bar(show: bool, len: u64, what: &str) -> indicatif::ProgressBar {
     if !show {
         return indicatif::ProgressBar::hidden();
@@ -340,8 +350,11 @@ pub fn run(loaded: LoadedScenario, opts: &RunOptions) -> anyhow::Result<Summary>
     let bar = progress_bar(opts.progress, steps_total, "running");
     let restart_path = opts.out.join("restart.json");
     sim.world().insert_resource(StageTimings::default());
+    let mut outputs = RunOutputs::start(sim.world(), &opts.out, &scenario.output, dt)?;
     let start = Instant::now();
     let mut status = "completed".to_string();
+    // a visual output that cannot be written stops the run, but the state is sound
+    let mut output_failed = false;
     let mut steps = 0u64;
     let mut particle_steps = 0f64;
     let mut n_now = particles_initial;
@@ -367,17 +380,39 @@ pub fn run(loaded: LoadedScenario, opts: &RunOptions) -> anyhow::Result<Summary>
         if restart_every.is_some_and(|k| steps.is_multiple_of(k)) {
             sim.write_restart(&restart_path)?;
         }
+        if let Err(e) = outputs.after_step(sim.world(), steps) {
+            (status, output_failed) = (output_failure(&e), true);
+            break;
+        }
     }
     let wall = start.elapsed().as_secs_f64();
     bar.finish_and_clear();
     sim.world()
         .run_system_cached(powdersim_systems::stats::log_final_row)
         .map_err(|e| anyhow::anyhow!("internal error logging the final state: {e}"))?;
-    log_file.drain(sim.world())?;
-    if !status.starts_with("failed") {
-        sim.write_restart(&restart_path)?;
+    let visual_frames = match outputs.finish() {
+        Ok(counts) => counts,
+        Err(e) => {
+            if !output_failed && !status.starts_with("failed") {
+                (status, output_failed) = (output_failure(&e), true);
+            }
+            (0, 0)
+        }
+    };
+    let context = |status: &str| format!("the run ended with status '{status}'");
+    log_file
+        .drain(sim.world())
+        .map_err(|e| e.context(context(&status)))?;
+    if !status.starts_with("failed") || output_failed {
+        if let Err(e) = sim.write_restart(&restart_path) {
+            if !output_failed {
+                return Err(e);
+            }
+            status = format!("{status}; the restart file could not be written either: {e:#}");
+        }
     }
-    write_timings(sim.world(), &opts.out.join("timing.csv"), wall)?;
+    write_timings(sim.world(), &opts.out.join("timing.csv"), wall)
+        .map_err(|e| e.context(context(&status)))?;
     let w = sim.world();
     let counters = *w.resource::<Counters>();
     let time = *w.resource::<SimTime>();
@@ -438,11 +473,13 @@ pub fn run(loaded: LoadedScenario, opts: &RunOptions) -> anyhow::Result<Summary>
         plugins,
         fill,
         restart: restart_path.display().to_string(),
+        visual_frames,
     };
     write_atomic(
         &opts.out.join("summary.json"),
         &serde_json::to_vec_pretty(&summary)?,
-    )?;
+    )
+    .map_err(|e| e.context(context(&summary.status)))?;
     Ok(summary)
 }
 

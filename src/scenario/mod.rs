@@ -156,6 +156,17 @@ pub fn validate(s: &Scenario) -> Vec<String> {
     if !(s.output.log_interval.is_finite() && s.output.log_interval >= 0.0) {
         out.push("output.log_interval: must be ≥ 0 s".into());
     }
+    for (field, value) in [
+        ("restart_interval", s.output.restart_interval),
+        ("vtk", s.output.vtk),
+        ("ensight", s.output.ensight),
+    ] {
+        if let Some(v) = value.filter(|v| !(v.is_finite() && *v > 0.0)) {
+            out.push(format!(
+                "output.{field}: Some({v}) must be a finite interval > 0 s (e.g. Some(0.02), the thesis's visualisation interval; None turns it off)"
+            ));
+        }
+    }
     if let Some(TesterSpec::Ft4(t)) = &s.tester {
         if !s.walls.iter().any(|w| w.name == t.blade) {
             let walls: Vec<&str> = s.walls.iter().map(|w| w.name.as_str()).collect();

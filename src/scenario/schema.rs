@@ -399,7 +399,9 @@ pub struct ParticleEntry {
     pub group: u16,
 }
 
-/// Output cadences.
+/// Output cadences (simulated seconds between outputs). The thesis's GFX runs used
+/// visualisation 0.02 s, log 0.02 s, temporal statistics 0.005 s (the FT4 tester's
+/// `sample_interval`) and restart 1.0 s; VTK and EnSight are off unless asked for.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct OutputSpec {
@@ -407,6 +409,10 @@ pub struct OutputSpec {
     pub log_interval: f64,
     /// Interval of restart files during the run, s (one is always written at the end).
     pub restart_interval: Option<f64>,
+    /// Interval of VTK XML frames (DIR/vtk/: particles and bodies as .vtp, one .pvd per series), s.
+    pub vtk: Option<f64>,
+    /// Interval of EnSight 6 steps (DIR/ensight/ensight.case, GFX layout), s.
+    pub ensight: Option<f64>,
 }
 
 impl Default for OutputSpec {
@@ -414,6 +420,8 @@ impl Default for OutputSpec {
         OutputSpec {
             log_interval: 0.01,
             restart_interval: None,
+            vtk: None,
+            ensight: None,
         }
     }
 }

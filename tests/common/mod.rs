@@ -96,6 +96,8 @@ pub fn scenario(
         output: OutputSpec {
             log_interval: 0.0,
             restart_interval: None,
+            vtk: None,
+            ensight: None,
         },
         tester: None,
     }

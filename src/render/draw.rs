@@ -1,0 +1,342 @@
+//! The picture: an orthographic view from the front and a little above, the walls that
+//! enclose the bed cut open (only their back half is drawn), moving bodies whole, the
+//! particles coloured by speed, everything painted far to near (painter's algorithm),
+//! with a colour bar. Pure geometry here; plotters only fills the shapes.
+
+use anyhow::{anyhow, Result};
+use plotters::prelude::*;
+use plotters::style::FontStyle;
+use powdersim_systems::Vec3;
+use std::sync::OnceLock;
+
+/// The embedded font (DejaVu Sans, licence in assets/fonts/LICENSE-DejaVu.txt).
+const FONT: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
+
+/// Width of the colour-bar column at the right, pixels.
+const BAR_COLUMN: u32 = 110;
+
+/// A wall body to draw: world-frame vertices and triangles.
+#[derive(Clone, Debug)]
+pub struct Body {
+    /// Vertices, m.
+    pub vertices: Vec<Vec3>,
+    /// Triangles (vertex indices).
+    pub triangles: Vec<[usize; 3]>,
+    /// Whether only its back half is drawn (the vessel, its floor).
+    pub cut: bool,
+}
+
+/// What is drawn.
+#[derive(Clone, Debug, Default)]
+pub struct Scene {
+    /// Simulated time of the frame, s.
+    pub time: f64,
+    /// Particle centres, m.
+    pub centres: Vec<Vec3>,
+    /// Radii, m.
+    pub radii: Vec<f64>,
+    /// Speeds, m/s.
+    pub speeds: Vec<f64>,
+    /// Wall bodies.
+    pub bodies: Vec<Body>,
+    /// Draw every particle (otherwise those in front of the cut are left out, like the walls).
+    pub whole_bed: bool,
+}
+
+/// The viewing directions: `right` and `up` span the picture, `forward` points away from the viewer.
+#[derive(Clone, Copy, Debug)]
+pub struct View {
+    /// Picture x axis.
+    pub right: Vec3,
+    /// Picture y axis.
+    pub up: Vec3,
+    /// Into the picture.
+    pub forward: Vec3,
+}
+
+impl View {
+    /// Looking along +y, tilted down by `elevation` (rad), z up in the picture.
+    pub fn front(elevation: f64) -> Self {
+        let forward = Vec3::new(0.0, elevation.cos(), -elevation.sin());
+        let right = Vec3::X;
+        View {
+            right,
+            up: right.cross(forward),
+            forward,
+        }
+    }
+
+    /// (picture x, picture y, depth) of `p`.
+    pub fn project(&self, p: Vec3) -> (f64, f64, f64) {
+        (p.dot(self.right), p.dot(self.up), p.dot(self.forward))
+    }
+
+    /// Whether `p` is behind (or on) the vertical cut plane through `centre` facing the viewer.
+    pub fn behind_cut(&self, p: Vec3, centre: Vec3) -> bool {
+        let n = Vec3::new(self.forward.x, self.forward.y, 0.0).normalize_or(Vec3::Y);
+        (p - centre).dot(n) >= 0.0
+    }
+}
+
+/// The colour of `s` on a viridis-like map over [lo, hi].
+pub fn speed_colour(s: f64, lo: f64, hi: f64) -> RGBColor {
+    const STOPS: [(u8, u8, u8); 5] = [
+        (68, 1, 84),
+        (59, 82, 139),
+        (33, 145, 140),
+        (94, 201, 98),
+        (253, 231, 37),
+    ];
+    let f = if hi > lo {
+        ((s - lo) / (hi - lo)).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    let x = f * (STOPS.len() - 1) as f64;
+    let k = (x.floor() as usize).min(STOPS.len() - 2);
+    let t = x - k as f64;
+    let mix = |a: u8, b: u8| (f64::from(a) + t * (f64::from(b) - f64::from(a))).round() as u8;
+    let (a, b) = (STOPS[k], STOPS[k + 1]);
+    RGBColor(mix(a.0, b.0), mix(a.1, b.1), mix(a.2, b.2))
+}
+
+/// One shape to paint.
+enum Shape {
+    /// A triangle (picture coordinates) with its colour.
+    Tri([(f64, f64); 3], RGBColor),
+    /// A disc (picture centre, radius) with its colour.
+    Disc((f64, f64), f64, RGBColor),
+}
+
+/// The shapes of the scene with their depths, far to near.
+fn shapes(scene: &Scene, view: &View) -> Vec<(f64, Shape)> {
+    let cut_bodies: Vec<&Body> = scene.bodies.iter().filter(|b| b.cut).collect();
+    let centre = if cut_bodies.is_empty() {
+        mean(&scene.centres)
+    } else {
+        let (lo, hi) = bounds(cut_bodies.iter().flat_map(|b| b.vertices.iter().copied()));
+        0.5 * (lo + hi)
+    };
+    let mut out = Vec::new();
+    for b in &scene.bodies {
+        let (base, fixed) = if b.cut {
+            ((205, 205, 210), true)
+        } else {
+            ((120, 135, 165), false)
+        };
+        for t in &b.triangles {
+            let [p, q, r] = t.map(|i| b.vertices[i]);
+            let c = (p + q + r) / 3.0;
+            if fixed && !view.behind_cut(c, centre) {
+                continue;
+            }
+            let n = (q - p).cross(r - p).normalize_or_zero();
+            let shade = 0.45 + 0.55 * n.dot(view.forward).abs();
+            let col = |v: u8| (f64::from(v) * shade) as u8;
+            let pts = [p, q, r].map(|v| {
+                let (x, y, _) = view.project(v);
+                (x, y)
+            });
+            let colour = RGBColor(col(base.0), col(base.1), col(base.2));
+            out.push((view.project(c).2, Shape::Tri(pts, colour)));
+        }
+    }
+    let hi = scene.speeds.iter().copied().fold(0.0, f64::max);
+    for ((&x, &r), &s) in scene.centres.iter().zip(&scene.radii).zip(&scene.speeds) {
+        if !scene.whole_bed && !view.behind_cut(x, centre) {
+            continue;
+        }
+        let (px, py, d) = view.project(x);
+        // a sphere's silhouette is drawn at its nearest depth
+        out.push((d - r, Shape::Disc((px, py), r, speed_colour(s, 0.0, hi))));
+    }
+    out.sort_by(|a, b| b.0.total_cmp(&a.0));
+    out
+}
+
+/// Mean of points (origin for none).
+fn mean(p: &[Vec3]) -> Vec3 {
+    if p.is_empty() {
+        Vec3::ZERO
+    } else {
+        p.iter().copied().sum::<Vec3>() / p.len() as f64
+    }
+}
+
+/// Component-wise bounds of points.
+fn bounds(p: impl Iterator<Item = Vec3>) -> (Vec3, Vec3) {
+    p.fold((Vec3::INFINITY, Vec3::NEG_INFINITY), |(lo, hi), v| {
+        (lo.min(v), hi.max(v))
+    })
+}
+
+/// Registers the embedded font once.
+fn ensure_font() -> Result<()> {
+    static DONE: OnceLock<Result<(), String>> = OnceLock::new();
+    DONE.get_or_init(|| {
+        plotters::style::register_font("sans-serif", FontStyle::Normal, FONT)
+            .map_err(|_| "the embedded DejaVu Sans font could not be parsed".to_string())
+    })
+    .clone()
+    .map_err(|e| anyhow!(e))
+}
+
+/// Draws the scene into an RGB buffer of `w × h` pixels.
+pub fn draw_rgb(scene: &Scene, w: u32, h: u32) -> Result<Vec<u8>> {
+    if w < 2 * BAR_COLUMN || h < 100 {
+        anyhow::bail!(
+            "--width must be ≥ {} and --height ≥ 100 pixels",
+            2 * BAR_COLUMN
+        );
+    }
+    ensure_font()?;
+    let view = View::front(20f64.to_radians());
+    let list = shapes(scene, &view);
+    let mut rgb = vec![0u8; 3 * w as usize * h as usize];
+    {
+        let root = BitMapBackend::with_buffer(&mut rgb, (w, h)).into_drawing_area();
+        let e = |e: DrawingAreaErrorKind<_>| anyhow!("drawing failed: {e}");
+        root.fill(&WHITE).map_err(e)?;
+        // fit the picture into the area left of the colour bar, 30 px margins
+        let (mut lo, mut hi) = (
+            (f64::INFINITY, f64::INFINITY),
+            (f64::NEG_INFINITY, f64::NEG_INFINITY),
+        );
+        let mut grow = |x: f64, y: f64, r: f64| {
+            lo = (lo.0.min(x - r), lo.1.min(y - r));
+            hi = (hi.0.max(x + r), hi.1.max(y + r));
+        };
+        for (_, s) in &list {
+            match s {
+                Shape::Tri(p, _) => p.iter().for_each(|&(x, y)| grow(x, y, 0.0)),
+                Shape::Disc((x, y), r, _) => grow(*x, *y, *r),
+            }
+        }
+        let (aw, ah) = (f64::from(w - BAR_COLUMN) - 60.0, f64::from(h) - 70.0);
+        let scale = if hi.0 > lo.0 {
+            (aw / (hi.0 - lo.0)).min(ah / (hi.1 - lo.1).max(1e-12))
+        } else {
+            1.0
+        };
+        let (cx, cy) = (0.5 * (lo.0 + hi.0), 0.5 * (lo.1 + hi.1));
+        let px = |x: f64, y: f64| -> (i32, i32) {
+            (
+                (30.0 + 0.5 * aw + (x - cx) * scale).round() as i32,
+                (45.0 + 0.5 * ah - (y - cy) * scale).round() as i32,
+            )
+        };
+        for (_, s) in &list {
+            match s {
+                Shape::Tri(p, c) => {
+                    let pts: Vec<(i32, i32)> = p.iter().map(|&(x, y)| px(x, y)).collect();
+                    root.draw(&Polygon::new(pts, c.filled())).map_err(e)?;
+                }
+                Shape::Disc((x, y), r, c) => {
+                    let rad = (r * scale).max(1.0).round() as i32;
+                    root.draw(&Circle::new(px(*x, *y), rad, c.filled()))
+                        .map_err(e)?;
+                    if rad >= 3 {
+                        root.draw(&Circle::new(
+                            px(*x, *y),
+                            rad,
+                            RGBColor(40, 40, 40).stroke_width(1),
+                        ))
+                        .map_err(e)?;
+                    }
+                }
+            }
+        }
+        let font = ("sans-serif", 16).into_font().color(&BLACK);
+        let title = format!(
+            "t = {:.3} s, {} particles (walls cut open)",
+            scene.time,
+            scene.centres.len()
+        );
+        root.draw(&Text::new(title, (12, 10), font.clone()))
+            .map_err(e)?;
+        // colour bar: speed 0 at the bottom to the largest at the top, in mm/s
+        let hi_speed = scene.speeds.iter().copied().fold(0.0, f64::max);
+        let (x0, top, bottom) = (w as i32 - BAR_COLUMN as i32 + 10, 50, h as i32 - 40);
+        for y in top..=bottom {
+            let f = f64::from(bottom - y) / f64::from(bottom - top);
+            let c = speed_colour(f * hi_speed, 0.0, hi_speed);
+            root.draw(&Rectangle::new([(x0, y), (x0 + 22, y + 1)], c.filled()))
+                .map_err(e)?;
+        }
+        root.draw(&Rectangle::new(
+            [(x0, top), (x0 + 22, bottom)],
+            BLACK.stroke_width(1),
+        ))
+        .map_err(e)?;
+        for k in 0..=4 {
+            let f = f64::from(k) / 4.0;
+            let y = bottom - (f * f64::from(bottom - top)).round() as i32;
+            let label = format!("{:.0}", 1e3 * f * hi_speed);
+            root.draw(&Text::new(label, (x0 + 28, y - 8), font.clone()))
+                .map_err(e)?;
+        }
+        root.draw(&Text::new("mm/s".to_string(), (x0, top - 24), font))
+            .map_err(e)?;
+        root.present().map_err(e)?;
+    }
+    Ok(rgb)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_front_view_puts_z_up_and_depth_away_from_the_viewer() {
+        let v = View::front(0.3);
+        assert!(v.up.z > 0.9 && v.forward.y > 0.9);
+        assert!(v.right.dot(v.up).abs() < 1e-15 && v.up.dot(v.forward).abs() < 1e-15);
+        assert!(v.behind_cut(Vec3::new(0.0, 0.01, 0.0), Vec3::ZERO));
+        assert!(!v.behind_cut(Vec3::new(0.0, -0.01, 0.0), Vec3::ZERO));
+    }
+
+    #[test]
+    fn colour_map_runs_from_dark_purple_to_yellow_and_clamps() {
+        assert_eq!(speed_colour(0.0, 0.0, 1.0), RGBColor(68, 1, 84));
+        assert_eq!(speed_colour(1.0, 0.0, 1.0), RGBColor(253, 231, 37));
+        assert_eq!(speed_colour(5.0, 0.0, 1.0), RGBColor(253, 231, 37));
+        assert_eq!(speed_colour(0.5, 0.0, 1.0), RGBColor(33, 145, 140));
+    }
+
+    #[test]
+    fn the_front_half_of_a_cut_body_is_left_out_and_shapes_go_far_to_near() {
+        let ring: Vec<Vec3> = (0..8)
+            .flat_map(|k| {
+                let a = std::f64::consts::TAU * f64::from(k) / 8.0;
+                let p = Vec3::new(a.cos(), a.sin(), 0.0);
+                [p, p + Vec3::Z]
+            })
+            .collect();
+        let triangles: Vec<[usize; 3]> = (0..8)
+            .map(|k| [2 * k, 2 * k + 1, (2 * k + 2) % 16])
+            .collect();
+        let scene = Scene {
+            bodies: vec![Body {
+                vertices: ring,
+                triangles,
+                cut: true,
+            }],
+            centres: vec![Vec3::new(0.0, 0.5, 0.5), Vec3::new(0.0, -0.5, 0.5)],
+            radii: vec![0.1; 2],
+            speeds: vec![1.0, 2.0],
+            ..Default::default()
+        };
+        let list = shapes(&scene, &View::front(0.0));
+        let tris = list
+            .iter()
+            .filter(|(_, s)| matches!(s, Shape::Tri(..)))
+            .count();
+        let discs = list
+            .iter()
+            .filter(|(_, s)| matches!(s, Shape::Disc(..)))
+            .count();
+        assert!(tris > 0 && tris < 8, "{tris} of 8 wall triangles kept");
+        assert_eq!(discs, 1, "the particle in front of the cut is left out");
+        assert!(list.windows(2).all(|w| w[0].0 >= w[1].0));
+    }
+}

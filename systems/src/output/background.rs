@@ -1,0 +1,85 @@
+//! A writer thread for [`SeriesWriter`]: the run hands it captured frames through a
+//! bounded channel and goes on stepping while the files are formatted, written and
+//! fsynced. The channel holds [`QUEUE`] frames; when the writer falls that far behind,
+//! `send` waits (so memory stays bounded). The first write error stops the thread; the
+//! next `send` or `finish` returns it.
+
+use std::sync::mpsc::{sync_channel, SyncSender};
+use std::thread::JoinHandle;
+
+use super::capture::OwnedFrame;
+use super::series::{Formats, SeriesWriter};
+use super::OutputError;
+
+/// Frames that may wait for the writer.
+pub const QUEUE: usize = 2;
+
+/// The handle of a running writer thread.
+#[derive(Debug)]
+pub struct BackgroundWriter {
+    /// Frames to the thread (dropped to ask it to finish).
+    tx: Option<SyncSender<(OwnedFrame, Formats)>>,
+    /// The thread; it returns (VTK frames, EnSight steps) or its first error.
+    handle: Option<JoinHandle<Result<(usize, usize), OutputError>>>,
+}
+
+impl BackgroundWriter {
+    /// Starts a thread that writes every frame it receives with `writer`.
+    pub fn spawn(mut writer: SeriesWriter) -> Result<Self, OutputError> {
+        let (tx, rx) = sync_channel::<(OwnedFrame, Formats)>(QUEUE);
+        let handle = std::thread::Builder::new()
+            .name("powdersim-output".into())
+            .spawn(move || {
+                for (frame, formats) in rx {
+                    writer.write(&frame, formats)?;
+                }
+                Ok(writer.counts())
+            })
+            .map_err(|e| {
+                OutputError::invalid("the output writer thread", format!("cannot start it: {e}"))
+            })?;
+        Ok(BackgroundWriter {
+            tx: Some(tx),
+            handle: Some(handle),
+        })
+    }
+
+    /// Queues a frame (waits while [`QUEUE`] frames are pending). Returns the writer's
+    /// error if it has stopped on one.
+    pub fn send(&mut self, frame: OwnedFrame, formats: Formats) -> Result<(), OutputError> {
+        let sent = self
+            .tx
+            .as_ref()
+            .is_some_and(|tx| tx.send((frame, formats)).is_ok());
+        if sent {
+            Ok(())
+        } else {
+            self.finish().map(|_| ())?;
+            Err(OutputError::invalid(
+                "the output writer thread",
+                "it has already finished",
+            ))
+        }
+    }
+
+    /// Waits until every queued frame is written; returns (VTK frames, EnSight steps)
+    /// or the first write error.
+    pub fn finish(&mut self) -> Result<(usize, usize), OutputError> {
+        self.tx = None;
+        match self.handle.take() {
+            None => Ok((0, 0)),
+            Some(h) => h.join().unwrap_or_else(|_| {
+                Err(OutputError::invalid(
+                    "the output writer thread",
+                    "it panicked",
+                ))
+            }),
+        }
+    }
+}
+
+impl Drop for BackgroundWriter {
+    fn drop(&mut self) {
+        let _ = self.finish();
+    }
+}
