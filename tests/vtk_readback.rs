@@ -200,3 +200,54 @@ fn an_output_folder_that_is_a_file_is_an_error_before_the_run() {
     let msg = format!("{:#}", run(loaded, &opts).unwrap_err());
     assert!(msg.contains("vtk") && msg.contains("cannot write"), "{msg}");
 }
+
+#[test]
+fn render_draws_a_png_of_the_requested_size_with_the_particles_coloured_by_speed() {
+    let dir = tempfile::tempdir().unwrap();
+    assert_eq!(run_into(tiny(), dir.path()).status, "completed");
+    let out = dir.path().join("frame.png");
+    let opts = powdersim::render::RenderOptions {
+        dir: dir.path().to_path_buf(),
+        time: Some(0.004),
+        width: 420,
+        height: 300,
+        whole_bed: false,
+    };
+    let t = powdersim::render::render(&opts, &out).unwrap();
+    assert!(
+        (t - 0.004).abs() < 1e-9,
+        "frame nearest 0.004 s drawn, got {t}"
+    );
+    let img = image::open(&out).expect("a PNG").to_rgb8();
+    assert_eq!(img.dimensions(), (420, 300));
+    let first = *img.get_pixel(0, 0);
+    assert!(
+        img.pixels().any(|p| *p != first),
+        "the picture is one colour"
+    );
+    // the fastest sphere is drawn in the top colour of the map
+    let yellow = img
+        .pixels()
+        .filter(|p| p.0[0] > 240 && p.0[1] > 220 && p.0[2] < 60)
+        .count();
+    assert!(
+        yellow > 20,
+        "{yellow} pixels of the fastest particle's colour"
+    );
+    let missing = dir.path().join("no_such_run");
+    let msg = format!(
+        "{:#}",
+        powdersim::render::render(
+            &powdersim::render::RenderOptions {
+                dir: missing,
+                ..opts
+            },
+            &out
+        )
+        .unwrap_err()
+    );
+    assert!(
+        msg.contains("no VTK series") && msg.contains("output"),
+        "{msg}"
+    );
+}

@@ -108,6 +108,51 @@ enum Shape {
     Disc((f64, f64), f64, RGBColor),
 }
 
+/// The highest picture y to show: the bed top plus 0.6 of the cut walls' width (a tall
+/// vessel and the blade's shaft are cropped); unlimited without particles.
+fn y_cap(scene: &Scene, view: &View) -> f64 {
+    let top = scene
+        .centres
+        .iter()
+        .zip(&scene.radii)
+        .map(|(&c, &r)| view.project(c).1 + r)
+        .fold(f64::NEG_INFINITY, f64::max);
+    let xs = scene
+        .bodies
+        .iter()
+        .filter(|b| b.cut)
+        .flat_map(|b| b.vertices.iter())
+        .chain(&scene.centres)
+        .map(|&p| view.project(p).0);
+    let (lo, hi) = xs.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), x| {
+        (lo.min(x), hi.max(x))
+    });
+    if top.is_finite() {
+        top + 0.6 * (hi - lo)
+    } else {
+        f64::INFINITY
+    }
+}
+
+/// Splits the triangle at its longest edge until no edge is longer than `limit`
+/// (so depth-sorting whole triangles against spheres works), into `out`.
+fn split(t: [Vec3; 3], limit: f64, depth: u32, out: &mut Vec<[Vec3; 3]>) {
+    let [p, q, r] = t;
+    let edges = [(q - p).length(), (r - q).length(), (p - r).length()];
+    let k = (0..3)
+        .max_by(|&a, &b| edges[a].total_cmp(&edges[b]))
+        .unwrap_or(0);
+    if edges[k] <= limit || depth >= 20 {
+        out.push(t);
+        return;
+    }
+    // rotate so the longest edge is t[0]–t[1]
+    let (a, b, c) = (t[k], t[(k + 1) % 3], t[(k + 2) % 3]);
+    let m = 0.5 * (a + b);
+    split([a, m, c], limit, depth + 1, out);
+    split([m, b, c], limit, depth + 1, out);
+}
+
 /// The shapes of the scene with their depths, far to near.
 fn shapes(scene: &Scene, view: &View) -> Vec<(f64, Shape)> {
     let cut_bodies: Vec<&Body> = scene.bodies.iter().filter(|b| b.cut).collect();
@@ -117,28 +162,43 @@ fn shapes(scene: &Scene, view: &View) -> Vec<(f64, Shape)> {
         let (lo, hi) = bounds(cut_bodies.iter().flat_map(|b| b.vertices.iter().copied()));
         0.5 * (lo + hi)
     };
+    let cap = y_cap(scene, view);
+    let rmin = scene.radii.iter().copied().fold(f64::INFINITY, f64::min);
+    let (lo, hi) = bounds(scene.bodies.iter().flat_map(|b| b.vertices.iter().copied()));
+    let limit = if rmin.is_finite() {
+        rmin
+    } else {
+        (hi - lo).length() / 50.0
+    };
     let mut out = Vec::new();
+    let mut pieces = Vec::new();
     for b in &scene.bodies {
-        let (base, fixed) = if b.cut {
-            ((205, 205, 210), true)
+        let base = if b.cut {
+            (205, 205, 210)
         } else {
-            ((120, 135, 165), false)
+            (120, 135, 165)
         };
         for t in &b.triangles {
             let [p, q, r] = t.map(|i| b.vertices[i]);
-            let c = (p + q + r) / 3.0;
-            if fixed && !view.behind_cut(c, centre) {
-                continue;
-            }
             let n = (q - p).cross(r - p).normalize_or_zero();
             let shade = 0.45 + 0.55 * n.dot(view.forward).abs();
             let col = |v: u8| (f64::from(v) * shade) as u8;
-            let pts = [p, q, r].map(|v| {
-                let (x, y, _) = view.project(v);
-                (x, y)
-            });
             let colour = RGBColor(col(base.0), col(base.1), col(base.2));
-            out.push((view.project(c).2, Shape::Tri(pts, colour)));
+            pieces.clear();
+            split([p, q, r], limit, 0, &mut pieces);
+            for piece in &pieces {
+                let c = (piece[0] + piece[1] + piece[2]) / 3.0;
+                let proj = piece.map(|v| view.project(v));
+                if (b.cut && !view.behind_cut(c, centre))
+                    || proj.iter().all(|v| v.1 > cap + 2.0 * limit)
+                {
+                    continue;
+                }
+                out.push((
+                    view.project(c).2,
+                    Shape::Tri(proj.map(|v| (v.0, v.1)), colour),
+                ));
+            }
         }
     }
     let hi = scene.speeds.iter().copied().fold(0.0, f64::max);
@@ -170,6 +230,27 @@ fn bounds(p: impl Iterator<Item = Vec3>) -> (Vec3, Vec3) {
     })
 }
 
+/// The picture-plane box to show, ((min x, min y), (max x, max y)): every shape, up to
+/// [`y_cap`].
+fn frame_bounds(scene: &Scene, view: &View, list: &[(f64, Shape)]) -> ((f64, f64), (f64, f64)) {
+    let (mut lo, mut hi) = (
+        (f64::INFINITY, f64::INFINITY),
+        (f64::NEG_INFINITY, f64::NEG_INFINITY),
+    );
+    let mut grow = |x: f64, y: f64, r: f64| {
+        lo = (lo.0.min(x - r), lo.1.min(y - r));
+        hi = (hi.0.max(x + r), hi.1.max(y + r));
+    };
+    for (_, s) in list {
+        match s {
+            Shape::Tri(p, _) => p.iter().for_each(|&(x, y)| grow(x, y, 0.0)),
+            Shape::Disc((x, y), r, _) => grow(*x, *y, *r),
+        }
+    }
+    hi.1 = hi.1.min(y_cap(scene, view));
+    (lo, hi)
+}
+
 /// Registers the embedded font once.
 fn ensure_font() -> Result<()> {
     static DONE: OnceLock<Result<(), String>> = OnceLock::new();
@@ -198,20 +279,7 @@ pub fn draw_rgb(scene: &Scene, w: u32, h: u32) -> Result<Vec<u8>> {
         let e = |e: DrawingAreaErrorKind<_>| anyhow!("drawing failed: {e}");
         root.fill(&WHITE).map_err(e)?;
         // fit the picture into the area left of the colour bar, 30 px margins
-        let (mut lo, mut hi) = (
-            (f64::INFINITY, f64::INFINITY),
-            (f64::NEG_INFINITY, f64::NEG_INFINITY),
-        );
-        let mut grow = |x: f64, y: f64, r: f64| {
-            lo = (lo.0.min(x - r), lo.1.min(y - r));
-            hi = (hi.0.max(x + r), hi.1.max(y + r));
-        };
-        for (_, s) in &list {
-            match s {
-                Shape::Tri(p, _) => p.iter().for_each(|&(x, y)| grow(x, y, 0.0)),
-                Shape::Disc((x, y), r, _) => grow(*x, *y, *r),
-            }
-        }
+        let (lo, hi) = frame_bounds(scene, &view, &list);
         let (aw, ah) = (f64::from(w - BAR_COLUMN) - 60.0, f64::from(h) - 70.0);
         let scale = if hi.0 > lo.0 {
             (aw / (hi.0 - lo.0)).min(ah / (hi.1 - lo.1).max(1e-12))
@@ -228,8 +296,13 @@ pub fn draw_rgb(scene: &Scene, w: u32, h: u32) -> Result<Vec<u8>> {
         for (_, s) in &list {
             match s {
                 Shape::Tri(p, c) => {
-                    let pts: Vec<(i32, i32)> = p.iter().map(|&(x, y)| px(x, y)).collect();
-                    root.draw(&Polygon::new(pts, c.filled())).map_err(e)?;
+                    let mut pts: Vec<(i32, i32)> = p.iter().map(|&(x, y)| px(x, y)).collect();
+                    root.draw(&Polygon::new(pts.clone(), c.filled()))
+                        .map_err(e)?;
+                    // the outline closes the hairline seams between filled neighbours
+                    pts.push(pts[0]);
+                    root.draw(&PathElement::new(pts, c.stroke_width(1)))
+                        .map_err(e)?;
                 }
                 Shape::Disc((x, y), r, c) => {
                     let rad = (r * scale).max(1.0).round() as i32;
@@ -246,6 +319,9 @@ pub fn draw_rgb(scene: &Scene, w: u32, h: u32) -> Result<Vec<u8>> {
                 }
             }
         }
+        // a white band over whatever was cropped at the top, under the title
+        root.draw(&Rectangle::new([(0, 0), (w as i32, 38)], WHITE.filled()))
+            .map_err(e)?;
         let font = ("sans-serif", 16).into_font().color(&BLACK);
         let title = format!(
             "t = {:.3} s, {} particles (walls cut open)",
