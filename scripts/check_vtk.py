@@ -19,7 +19,6 @@ Prints one line per check; exits 1 on the first failure, 2 if vtk cannot be impo
 """
 
 import json
-import math
 import os
 import sys
 import xml.etree.ElementTree as ET
@@ -161,7 +160,7 @@ def check_ensight(dir_, exp):
     r.UpdateInformation()
     ts = r.GetTimeSets()
     require(ts is not None and ts.GetNumberOfItems() >= 1, f"{case}: no time set")
-    times = list(vtk_to_numpy(ts.GetItem(0)))
+    times = [float(x) for x in vtk_to_numpy(ts.GetItem(0))]
     if exp and "ensight_times" in exp:
         want = exp["ensight_times"]
         require(len(times) == len(want) and all(close(a, b, 1e-9, 1e-12) for a, b in zip(times, want)),

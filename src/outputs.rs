@@ -41,12 +41,14 @@ pub struct RunOutputs {
 
 impl RunOutputs {
     /// Creates the output folders of the enabled formats under `dir`, starts the writer
-    /// thread and queues the first frame (the state at the start of the main run).
+    /// thread and queues the first frame (the state at the start of the main run, which
+    /// lasts `steps` steps of `dt` s).
     pub fn start(
         world: &mut World,
         dir: &Path,
         spec: &OutputSpec,
         dt: f64,
+        steps: u64,
     ) -> Result<Self, OutputError> {
         let vtk_every = steps_between(spec.vtk, dt);
         let ensight_every = steps_between(spec.ensight, dt);
@@ -59,7 +61,8 @@ impl RunOutputs {
         if formats == Formats::default() {
             return Ok(outputs);
         }
-        let series = SeriesWriter::new(dir, body_outlines(world), formats)?;
+        let ensight_steps = ensight_every.map_or(0, |k| steps / k + 1) as usize;
+        let series = SeriesWriter::new(dir, body_outlines(world), formats, ensight_steps)?;
         outputs.writer = Some(BackgroundWriter::spawn(series)?);
         outputs.after_step(world, 0)?;
         Ok(outputs)

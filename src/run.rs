@@ -350,7 +350,7 @@ pub fn run(loaded: LoadedScenario, opts: &RunOptions) -> anyhow::Result<Summary>
     let bar = progress_bar(opts.progress, steps_total, "running");
     let restart_path = opts.out.join("restart.json");
     sim.world().insert_resource(StageTimings::default());
-    let mut outputs = RunOutputs::start(sim.world(), &opts.out, &scenario.output, dt)?;
+    let mut outputs = RunOutputs::start(sim.world(), &opts.out, &scenario.output, dt, steps_total)?;
     let start = Instant::now();
     let mut status = "completed".to_string();
     // a visual output that cannot be written stops the run, but the state is sound

@@ -14,6 +14,7 @@ use powdersim::scenario::*;
 use powdersim::systems::resources::Integrator;
 use powdersim::systems::walls::kinematics::Motion;
 use powdersim::systems::Vec3;
+use std::io::Write;
 use std::path::Path;
 use std::process::Command;
 
@@ -125,7 +126,11 @@ fn vtk_available() -> bool {
     if !ok {
         let msg = "python3 cannot import vtk: `pip install vtk==9.7.1` (.ci/run does)";
         assert!(std::env::var("CI").as_deref() != Ok("true"), "{msg}");
-        eprintln!("\n*** SKIPPING the VTK read-back: {msg} ***\n");
+        // straight to stderr, past the test harness's capture, so the skip is seen
+        let _ = writeln!(
+            std::io::stderr(),
+            "\n*** SKIPPING the VTK read-back: {msg} ***\n"
+        );
     }
     ok
 }

@@ -403,15 +403,28 @@ mod tests {
             ..Default::default()
         };
         let list = shapes(&scene, &View::front(0.0));
-        let tris = list
+        // pieces of at most a particle radius (0.1), all behind the cut plane y = 0
+        let tris: Vec<(f64, [(f64, f64); 3])> = list
             .iter()
-            .filter(|(_, s)| matches!(s, Shape::Tri(..)))
-            .count();
+            .filter_map(|(d, s)| match s {
+                Shape::Tri(p, _) => Some((*d, *p)),
+                Shape::Disc(..) => None,
+            })
+            .collect();
+        assert!(!tris.is_empty());
+        assert!(
+            tris.iter().all(|(d, _)| *d >= 0.0),
+            "a piece in front of the cut"
+        );
+        let edge = |a: (f64, f64), b: (f64, f64)| (a.0 - b.0).hypot(a.1 - b.1);
+        assert!(tris.iter().all(|(_, p)| edge(p[0], p[1])
+            .max(edge(p[1], p[2]))
+            .max(edge(p[2], p[0]))
+            <= 0.1 + 1e-12));
         let discs = list
             .iter()
             .filter(|(_, s)| matches!(s, Shape::Disc(..)))
             .count();
-        assert!(tris > 0 && tris < 8, "{tris} of 8 wall triangles kept");
         assert_eq!(discs, 1, "the particle in front of the cut is left out");
         assert!(list.windows(2).all(|w| w[0].0 >= w[1].0));
     }

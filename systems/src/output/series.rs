@@ -5,8 +5,9 @@
 //! `DIR/vtk/<body>.pvd` with `<body>_NNNNNN.vtp` (NNNNNN = the frame number). A fixed
 //! body is written once, at the first frame: a one-entry `.pvd` shows it at every time
 //! in ParaView. `DIR/ensight/ensight.case` with `DIR/ensight/output/` follows the GFX
-//! layout (thesis appendix B.2). Every file, `.pvd` and case included, is written
-//! atomically.
+//! layout (thesis appendix B.2: `output/geometry_****.geo`, `output/particle_****.pos`
+//! and so on, four digits unless a run has more steps). Every file, `.pvd` and case
+//! included, is written atomically.
 
 use std::fs;
 use std::path::{Path, PathBuf};
@@ -71,17 +72,25 @@ pub fn file_stem(name: &str) -> String {
     }
 }
 
+/// Digits of EnSight step numbers for `steps` steps numbered from 1: at least GFX's four.
+pub fn ensight_digits(steps: usize) -> usize {
+    steps.max(1).to_string().len().clamp(4, 9)
+}
+
 /// Creates `dir` (and its parents), naming it in the error.
 fn create_dir(dir: &Path) -> Result<(), OutputError> {
     fs::create_dir_all(dir).map_err(|e| OutputError::io(dir, e))
 }
 
 impl SeriesWriter {
-    /// Prepares the folders of the formats in `enabled` under `dir`.
+    /// Prepares the folders of the formats in `enabled` under `dir`. `ensight_steps` is
+    /// the number of EnSight steps expected: file numbers get four digits as in GFX's
+    /// `****`, more when that many steps need them.
     pub fn new(
         dir: &Path,
         outlines: Vec<BodyOutline>,
         enabled: Formats,
+        ensight_steps: usize,
     ) -> Result<Self, OutputError> {
         let vtk_dir = dir.join("vtk");
         let mut particles = None;
@@ -103,7 +112,10 @@ impl SeriesWriter {
         let ensight = if enabled.ensight {
             let d = dir.join("ensight");
             create_dir(&d)?;
-            Some(EnsightSeries::new(&d, "ensight.case")?.with_padding(6)?)
+            Some(
+                EnsightSeries::new(&d, "ensight.case")?
+                    .with_padding(ensight_digits(ensight_steps))?,
+            )
         } else {
             None
         };
@@ -157,5 +169,24 @@ impl SeriesWriter {
     /// (VTK frames, EnSight steps) written so far.
     pub fn counts(&self) -> (usize, usize) {
         (self.vtk_frames, self.ensight_steps)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ensight_numbers_have_gfx_four_digits_unless_more_steps_need_more() {
+        assert_eq!(ensight_digits(0), 4);
+        assert_eq!(ensight_digits(9999), 4);
+        assert_eq!(ensight_digits(10_000), 5);
+    }
+
+    #[test]
+    fn body_names_become_safe_distinct_file_stems() {
+        assert_eq!(file_stem("blade"), "blade");
+        assert_eq!(file_stem("my blade/1"), "my_blade_1");
+        assert_eq!(file_stem("particles"), "body_particles");
     }
 }
