@@ -13,6 +13,8 @@ pub mod guards;
 pub mod io;
 pub mod mesh_cmd;
 pub mod plot;
+pub mod outputs;
+pub mod render;
 pub mod run;
 pub mod scenario;
 pub mod sweep;
