@@ -13,9 +13,9 @@ use powdersim_systems::ft4::energy::{
     cumulative_energy, interval_energies, thesis_interval_energies, traverse_energy, Ft4Sample,
     Traverse,
 };
+use powdersim_systems::ft4::gradient::sample_energy_gradient;
 use powdersim_systems::ft4::programme::{Ft4Programme, SegmentKind, SegmentLabel};
 use powdersim_systems::walls::kinematics::Motion;
-use powdersim_systems::ft4::gradient::sample_energy_gradient;
 use serde::Serialize;
 use std::path::Path;
 

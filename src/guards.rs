@@ -36,6 +36,8 @@ pub struct RunGuards {
     energy0: Option<f64>,
     energy_warned: bool,
     snapshot: Option<RestartFile>,
+    /// Added to a stop in the first step (e.g. which tools entered onto the bed).
+    pub first_step_hint: Option<String>,
     /// What has been seen so far.
     pub report: GuardReport,
 }
@@ -77,6 +79,7 @@ impl RunGuards {
             energy0: None,
             energy_warned: false,
             snapshot: None,
+            first_step_hint: None,
             report: GuardReport::default(),
         }
     }
@@ -103,9 +106,13 @@ impl RunGuards {
             }
         }
         if ratio > self.spec.overlap_stop {
+            let hint = match (&self.first_step_hint, steps) {
+                (Some(h), 1) => format!(" ({h})"),
+                _ => String::new(),
+            };
             return Some(format!(
                 "at step {steps} (t = {time:.6e} s) a contact overlaps by {:.2} % of the diameter, beyond \
-                 guards.overlap_stop = {:.2} %: reduce dt or the body speed, stiffen the material, or raise \
+                 guards.overlap_stop = {:.2} %{hint}: reduce dt or the body speed, stiffen the material, or raise \
                  guards.overlap_stop if such overlaps are expected",
                 100.0 * ratio,
                 100.0 * self.spec.overlap_stop

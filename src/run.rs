@@ -367,6 +367,20 @@ pub fn run(loaded: LoadedScenario, opts: &RunOptions) -> anyhow::Result<Summary>
     let mut steps = 0u64;
     let mut guards = crate::guards::RunGuards::new(&scenario, &mut sim);
     guards.checkpoint(&mut sim);
+    let entering: Vec<&str> = scenario
+        .walls
+        .iter()
+        .filter(|w| w.after_fill && fill.is_some())
+        .map(|w| w.name.as_str())
+        .collect();
+    if let (false, Some(f)) = (entering.is_empty(), &fill) {
+        guards.first_step_hint = Some(format!(
+            "the tools entering after the fill ({}) may have been placed into the bed, whose top is at {:.4e} m: \
+             start them above it",
+            entering.join(", "),
+            f.bed_top
+        ));
+    }
     let mut particle_steps = 0f64;
     let mut n_now = particles_initial;
     while steps < steps_total {

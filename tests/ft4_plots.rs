@@ -92,8 +92,15 @@ fn report_columns_experiment_bfe_and_plot_files() {
         col("energy_mJ"),
         col("energy_gradient_mJ_per_mm"),
     );
+    // the numeric columns (the programme labels segment,cycle,kind follow them)
+    let numeric = col("segment");
     let rows: Vec<Vec<f64>> = lines
-        .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
+        .map(|l| {
+            l.split(',')
+                .take(numeric)
+                .map(|x| x.parse().unwrap())
+                .collect()
+        })
         .collect();
     assert_eq!(rows.len(), samples.len());
     for row in &rows {

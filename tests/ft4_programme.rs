@@ -18,13 +18,13 @@ fn seg(kind: SegmentKind, tip_speed: f64, split_after: Option<f64>) -> Ft4Segmen
 
 #[test]
 fn programme_reports_each_cycle_with_its_label_and_the_upward_energy_gives_se() {
-    // ft4_quick made small: 300 particles in a 12 mm bed, traverses between 13 mm and 7 mm
+    // ft4_quick made small: 300 particles in a 12 mm bed, traverses between 14.5 mm and 7 mm
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/ft4_quick.ron");
     let sets = [
         "particles.count=300",
         "particles.region.Cylinder.height=0.04",
         "particles.split_height=0.012",
-        "time.duration=1.3",
+        "time.duration=1.8",
         "physics.rolling_resistance=false",
     ]
     .map(String::from);
@@ -32,7 +32,7 @@ fn programme_reports_each_cycle_with_its_label_and_the_upward_energy_gives_se() 
     let programme = Ft4Programme {
         helix_angle: 5f64.to_radians(),
         blade_radius: 0.01175,
-        top: 0.013,
+        top: 0.0145, // above the split bed's top (12 mm + a radius): the blade enters clear of it
         // above the floor by two diameters: a blade reversing in a layer pinched against
         // the floor gets the stored energy back as it rises
         bottom: 0.007,
@@ -46,7 +46,7 @@ fn programme_reports_each_cycle_with_its_label_and_the_upward_energy_gives_se() 
         ],
     };
     programme.validate().unwrap();
-    assert!(programme.duration() < 1.3);
+    assert!(programme.duration() < 1.8);
     loaded.scenario.walls[2].motion = Motion::Ft4Programme(programme);
 
     let dir = tempfile::tempdir().unwrap();
@@ -86,12 +86,19 @@ fn programme_reports_each_cycle_with_its_label_and_the_upward_energy_gives_se() 
 
     // ft4.csv: each sample labelled, in programme order
     let csv = std::fs::read_to_string(dir.path().join("ft4.csv")).unwrap();
+    let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).expect(name);
+    let (height_c, cycle_c, kind_c) = (col("height_mm"), col("cycle"), col("kind"));
     let rows: Vec<(f64, u32, String)> = csv
         .lines()
         .skip(1)
         .map(|l| {
             let v: Vec<&str> = l.split(',').collect();
-            (v[1].parse().unwrap(), v[13].parse().unwrap(), v[14].into())
+            (
+                v[height_c].parse().unwrap(),
+                v[cycle_c].parse().unwrap(),
+                v[kind_c].into(),
+            )
         })
         .collect();
     let mut runs: Vec<(u32, String)> = rows.iter().map(|r| (r.1, r.2.clone())).collect();

@@ -147,3 +147,30 @@ fn energy_growth_of_an_undamped_gfx_run_is_detected_and_verlet_is_not_flagged() 
     );
     assert_eq!(gfx.particles_lost, 0);
 }
+
+#[test]
+fn a_blade_entering_into_the_settled_bed_stops_the_run_and_says_why() {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/ft4_quick.ron");
+    let sets = [
+        "particles.count=300",
+        "particles.region.Cylinder.height=0.04",
+        "particles.split_height=0.012",
+        // the bed's top is about 13 mm: a blade starting at 10 mm is spawned inside it
+        "walls.2.motion.Ft4Helix.start_height=0.010",
+        "time.duration=0.01",
+        "output.vtk=null",
+    ]
+    .map(String::from);
+    let loaded = load(&path, &sets).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let opts = RunOptions {
+        out: dir.path().to_path_buf(),
+        progress: false,
+        interrupt: Default::default(),
+    };
+    let s = run(loaded, &opts).unwrap();
+    println!("{}", s.status);
+    assert!(s.status.starts_with("failed: at step 1"), "{}", s.status);
+    assert!(s.status.contains("entering after the fill (blade)"));
+    assert!(dir.path().join("restart.before_failure.json").exists());
+}

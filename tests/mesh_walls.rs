@@ -38,8 +38,11 @@ fn write_obj(name: &str, vertices: &[Vec3], triangles: &[[u32; 3]]) -> PathBuf {
     for t in triangles {
         writeln!(s, "f {} {} {}", t[0] + 1, t[1] + 1, t[2] + 1).unwrap();
     }
+    // unique per call: tests run in parallel and each removes its own file
+    static CALLS: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+    let call = CALLS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
     let path = std::env::temp_dir().join(format!(
-        "powdersim_mesh_walls_{}_{name}.obj",
+        "powdersim_mesh_walls_{}_{call}_{name}.obj",
         std::process::id()
     ));
     std::fs::write(&path, s).unwrap();
