@@ -27,6 +27,8 @@ pub struct BenchOptions {
     pub rolling: bool,
     /// Switch cohesion on (the thesis's strongest: kc,n = −1000 N/m, σc1 = 0.03).
     pub cohesion: bool,
+    /// Switch particle spin off (no torques integrated, no contact torques needed).
+    pub no_spin: bool,
 }
 
 /// One bench measurement.
@@ -228,6 +230,7 @@ pub fn bench(opts: &BenchOptions, progress: bool) -> anyhow::Result<BenchResult>
     }
     s.physics.rolling_resistance = opts.rolling;
     s.physics.cohesion = opts.cohesion;
+    s.physics.spin = !opts.no_spin;
     if let Some(b) = s.walls.iter_mut().find(|w| w.name == "blade") {
         b.motion = Motion::Ft4Helix {
             tip_speed: 0.1,

@@ -74,6 +74,9 @@ enum Command {
         /// Switch cohesion on (kc,n = −1000 N/m, σc1 = 0.03).
         #[arg(long)]
         cohesion: bool,
+        /// Switch particle spin off (the cost of spin is the difference).
+        #[arg(long)]
+        no_spin: bool,
     },
     /// Convert GFX Material.in (and Control.in) into a scenario, printed as RON on stdout.
     ImportGfx {
@@ -310,6 +313,7 @@ fn real_main(cli: Cli) -> anyhow::Result<ExitCode> {
             blade,
             rolling,
             cohesion,
+            no_spin,
         } => {
             let opts = powdersim::bench::BenchOptions {
                 particles,
@@ -318,6 +322,7 @@ fn real_main(cli: Cli) -> anyhow::Result<ExitCode> {
                 blade,
                 rolling,
                 cohesion,
+                no_spin,
             };
             let r = with_pool(threads, || powdersim::bench::bench(&opts, !json))??;
             if json {
