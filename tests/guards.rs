@@ -32,14 +32,18 @@ fn overlapping_pair(overlap: f64) -> Scenario {
 }
 
 fn run_in(s: Scenario, dir: &std::path::Path) -> powdersim::run::Summary {
+    let loaded = LoadedScenario {
+        scenario: s,
+        path: dir.join("test.ron"),
+    };
+    run_loaded_in(loaded, dir)
+}
+
+fn run_loaded_in(loaded: LoadedScenario, dir: &std::path::Path) -> powdersim::run::Summary {
     let opts = RunOptions {
         out: dir.to_path_buf(),
         progress: false,
         interrupt: Default::default(),
-    };
-    let loaded = LoadedScenario {
-        scenario: s,
-        path: dir.join("test.ron"),
     };
     run(loaded, &opts).unwrap()
 }
@@ -163,12 +167,7 @@ fn a_blade_entering_into_the_settled_bed_stops_the_run_and_says_why() {
     .map(String::from);
     let loaded = load(&path, &sets).unwrap();
     let dir = tempfile::tempdir().unwrap();
-    let opts = RunOptions {
-        out: dir.path().to_path_buf(),
-        progress: false,
-        interrupt: Default::default(),
-    };
-    let s = run(loaded, &opts).unwrap();
+    let s = run_loaded_in(loaded, dir.path());
     println!("{}", s.status);
     assert!(s.status.starts_with("failed: at step 1"), "{}", s.status);
     assert!(s.status.contains("entering after the fill (blade)"));

@@ -281,8 +281,7 @@ pub fn particle_kinds(s: &Scenario) -> Option<Vec<(String, f64)>> {
 /// the stiffest tangential (and, with spin, rotational) contact mode
 /// ([`powdersim_systems::contact::lsd::tangential_frequency`]).
 pub fn largest_tangential_step(s: &Scenario, sizes: &[(String, f64)], dt: f64) -> Option<f64> {
-    let mass =
-        |m: &str, r: f64| s.materials[m].density * 4.0 / 3.0 * std::f64::consts::PI * r.powi(3);
+    let mass = |m: &str, r: f64| sphere_mass(s, m, r);
     let mut best: Option<f64> = None;
     for (ma, ra) in sizes {
         for (mb, rb) in sizes {
@@ -308,8 +307,7 @@ pub fn shortest_collision_time_for(s: &Scenario, sizes: &[(String, f64)]) -> Opt
         .map(|(k, v)| (k.clone(), v.clone()))
         .collect();
     let table = powdersim_systems::material::compile_pair_table(&materials, &[]);
-    let mass =
-        |m: &str, r: f64| s.materials[m].density * 4.0 / 3.0 * std::f64::consts::PI * r.powi(3);
+    let mass = |m: &str, r: f64| sphere_mass(s, m, r);
     let mut best: Option<f64> = None;
     let mut consider = |t: f64| best = Some(best.map_or(t, |b: f64| b.min(t)));
     for (ma, ra) in sizes {
@@ -327,6 +325,11 @@ pub fn shortest_collision_time_for(s: &Scenario, sizes: &[(String, f64)]) -> Opt
         }
     }
     best
+}
+
+/// Mass of a sphere of radius `r` of material `m` (which must exist), kg.
+fn sphere_mass(s: &Scenario, m: &str, r: f64) -> f64 {
+    s.materials[m].density * 4.0 / 3.0 * std::f64::consts::PI * r.powi(3)
 }
 
 /// The time step the scenario asks for, given the shortest collision time.

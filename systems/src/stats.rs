@@ -114,10 +114,14 @@ pub fn sample_log(
     if log.interval <= 0.0 || time.t + 0.5 * time.dt < log.next {
         return;
     }
-    let mut row = log_row(time.t, &store, &lists, &q);
-    row.particles_lost = counters.particles_lost;
-    log.rows.push(row);
-    log.last_row_time = Some(time.t);
+    push_row(
+        &mut log,
+        time.t,
+        &store,
+        &lists,
+        &q,
+        counters.particles_lost,
+    );
     log.next += log.interval;
     while log.next <= time.t {
         log.next += log.interval;
@@ -138,8 +142,27 @@ pub fn log_final_row(
     if log.interval <= 0.0 || log.last_row_time == Some(time.t) {
         return;
     }
-    let mut row = log_row(time.t, &store, &lists, &q);
-    row.particles_lost = counters.particles_lost;
+    push_row(
+        &mut log,
+        time.t,
+        &store,
+        &lists,
+        &q,
+        counters.particles_lost,
+    );
+}
+
+/// Appends the row of the current state (with the lost count) and notes its time.
+fn push_row(
+    log: &mut LogSeries,
+    time: f64,
+    store: &ParticleStore,
+    lists: &ContactLists,
+    q: &Query<(&Mass, &Radius, &Velocity, &AngularVelocity)>,
+    particles_lost: u64,
+) {
+    let mut row = log_row(time, store, lists, q);
+    row.particles_lost = particles_lost;
     log.rows.push(row);
-    log.last_row_time = Some(time.t);
+    log.last_row_time = Some(time);
 }
