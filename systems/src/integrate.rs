@@ -6,6 +6,7 @@ use crate::resources::SimTime;
 use crate::store::ParticleStore;
 use crate::Vec3;
 use bevy_ecs::prelude::*;
+use rayon::prelude::*;
 
 /// GFX scheme: `x += h v + h²/2 a`, `v += h a` (eq. 2.4–2.5).
 #[inline]
@@ -57,26 +58,52 @@ fn rolling_couple_of(store: &ParticleStore, slot: &Slot) -> Vec3 {
         .unwrap_or(Vec3::ZERO)
 }
 
-/// Query of the linear integrators.
-type LinearQuery<'w, 's> = Query<
-    'w,
-    's,
-    (
-        &'static Slot,
-        &'static Mass,
-        &'static mut Force,
-        &'static mut Position,
-        &'static mut Velocity,
-    ),
->;
+/// Particles per parallel task of the integrators (each particle is independent, so the
+/// result does not depend on the split).
+const MIN_PARTICLES_PER_TASK: usize = 1024;
+
+/// Runs `update` on every particle of `q`, table by table, with rayon over each table's
+/// component slices (bevy's contiguous iteration). The writes bypass change detection:
+/// nothing filters on changes of the kinematic components, and marking 6000 ticks per
+/// component per step would be serial work in the hottest loop. A query that is not
+/// dense (never the case for these table components) falls back to a serial loop.
+macro_rules! par_update {
+    ($q:expr, ($($r:ident),*), ($($w:ident),*), $update:expr) => {{
+        let update = $update;
+        match $q.contiguous_iter_mut() {
+            Ok(tables) => {
+                for ($($r,)* $(mut $w,)*) in tables {
+                    ($($r,)* $($w.bypass_change_detection(),)*)
+                        .into_par_iter()
+                        .with_min_len(MIN_PARTICLES_PER_TASK)
+                        .for_each(|($($r,)* $($w,)*)| update($($r,)* $($w,)*));
+                }
+            }
+            Err(_) => {
+                for ($($r,)* $(mut $w,)*) in &mut $q {
+                    update($($r,)* $($w.bypass_change_detection(),)*);
+                }
+            }
+        }
+    }};
+}
 
 /// GFX update of positions and velocities.
-pub fn integrate_gfx(time: Res<SimTime>, store: Res<ParticleStore>, mut q: LinearQuery) {
-    let h = time.dt;
-    for (slot, m, mut f, mut x, mut v) in &mut q {
-        let a = total_force(&mut f, &store, slot) * m.inv_mass;
-        gfx_step(&mut x.0, &mut v.0, a, h);
-    }
+pub fn integrate_gfx(
+    time: Res<SimTime>,
+    store: Res<ParticleStore>,
+    mut q: Query<(&Slot, &Mass, &mut Force, &mut Position, &mut Velocity)>,
+) {
+    let (h, store) = (time.dt, &*store);
+    par_update!(
+        q,
+        (slot, m),
+        (f, x, v),
+        |slot: &Slot, m: &Mass, f: &mut Force, x: &mut Position, v: &mut Velocity| {
+            let a = total_force(f, store, slot) * m.inv_mass;
+            gfx_step(&mut x.0, &mut v.0, a, h);
+        }
+    );
 }
 
 /// GFX update of the spin, `ω += h T/I`.
@@ -85,11 +112,16 @@ pub fn integrate_spin_gfx(
     store: Res<ParticleStore>,
     mut q: Query<(&Slot, &Mass, &mut Torque, &mut AngularVelocity)>,
 ) {
-    let h = time.dt;
-    for (slot, m, mut t, mut w) in &mut q {
-        t.0 += rolling_couple_of(&store, slot);
-        w.0 += h * m.inv_inertia * total_torque(&mut t, &store, slot);
-    }
+    let (h, store) = (time.dt, &*store);
+    par_update!(
+        q,
+        (slot, m),
+        (t, w),
+        |slot: &Slot, m: &Mass, t: &mut Torque, w: &mut AngularVelocity| {
+            t.0 += rolling_couple_of(store, slot);
+            w.0 += h * m.inv_inertia * total_torque(t, store, slot);
+        }
+    );
 }
 
 /// Verlet first half: `x += h v + h²/2 a(t)` and the velocity the force stage sees is
@@ -106,25 +138,35 @@ pub fn verlet_drift(
     )>,
 ) {
     let h = time.dt;
-    for (m, f, mut prev, mut x, mut v) in &mut q {
-        let a = f.0 * m.inv_mass;
-        x.0 += h * v.0 + 0.5 * h * h * a;
-        v.0 += h * a;
-        prev.force = f.0;
-    }
+    par_update!(
+        q,
+        (m, f),
+        (prev, x, v),
+        |m: &Mass, f: &Force, prev: &mut PreviousForce, x: &mut Position, v: &mut Velocity| {
+            let a = f.0 * m.inv_mass;
+            x.0 += h * v.0 + 0.5 * h * h * a;
+            v.0 += h * a;
+            prev.force = f.0;
+        }
+    );
 }
 
 /// Verlet second half: `v(t+h) = v(t) + h/2 (a(t) + a(t+h))`, from the predicted velocity.
 pub fn verlet_kick(
     time: Res<SimTime>,
     store: Res<ParticleStore>,
-    mut q: Query<(&Slot, &Mass, &mut Force, &PreviousForce, &mut Velocity)>,
+    mut q: Query<(&Slot, &Mass, &PreviousForce, &mut Force, &mut Velocity)>,
 ) {
-    let h = time.dt;
-    for (slot, m, mut f, prev, mut v) in &mut q {
-        let f_new = total_force(&mut f, &store, slot);
-        v.0 += 0.5 * h * (f_new - prev.force) * m.inv_mass;
-    }
+    let (h, store) = (time.dt, &*store);
+    par_update!(
+        q,
+        (slot, m, prev),
+        (f, v),
+        |slot: &Slot, m: &Mass, prev: &PreviousForce, f: &mut Force, v: &mut Velocity| {
+            let f_new = total_force(f, store, slot);
+            v.0 += 0.5 * h * (f_new - prev.force) * m.inv_mass;
+        }
+    );
 }
 
 /// Verlet first half of the spin (predicted ω, as for the velocity).
@@ -133,10 +175,15 @@ pub fn verlet_spin_first(
     mut q: Query<(&Mass, &Torque, &mut PreviousForce, &mut AngularVelocity)>,
 ) {
     let h = time.dt;
-    for (m, t, mut prev, mut w) in &mut q {
-        w.0 += h * t.0 * m.inv_inertia;
-        prev.torque = t.0;
-    }
+    par_update!(
+        q,
+        (m, t),
+        (prev, w),
+        |m: &Mass, t: &Torque, prev: &mut PreviousForce, w: &mut AngularVelocity| {
+            w.0 += h * t.0 * m.inv_inertia;
+            prev.torque = t.0;
+        }
+    );
 }
 
 /// Verlet second half of the spin. The rolling couple is not averaged over the step
@@ -150,17 +197,22 @@ pub fn verlet_spin_second(
     mut q: Query<(
         &Slot,
         &Mass,
-        &mut Torque,
         &PreviousForce,
+        &mut Torque,
         &mut AngularVelocity,
     )>,
 ) {
-    let h = time.dt;
-    for (slot, m, mut t, prev, mut w) in &mut q {
-        let t_new = total_torque(&mut t, &store, slot);
-        let couple = rolling_couple_of(&store, slot);
-        w.0 += (0.5 * h * (t_new - prev.torque) + h * couple) * m.inv_inertia;
-    }
+    let (h, store) = (time.dt, &*store);
+    par_update!(
+        q,
+        (slot, m, prev),
+        (t, w),
+        |slot: &Slot, m: &Mass, prev: &PreviousForce, t: &mut Torque, w: &mut AngularVelocity| {
+            let t_new = total_torque(t, store, slot);
+            let couple = rolling_couple_of(store, slot);
+            w.0 += (0.5 * h * (t_new - prev.torque) + h * couple) * m.inv_inertia;
+        }
+    );
 }
 
 /// Advances the clock by one step (last system of the integrate stage).

@@ -31,7 +31,7 @@ pub fn cohesion_pass(
     }
     let rows = pairs.rows();
     let (row_start, partner) = (&pairs.row_start, &pairs.partner);
-    let force = DisjointSlice::new(&mut pairs.force);
+    let result = DisjointSlice::new(&mut pairs.result);
     let cohesion = DisjointSlice::new(&mut pairs.cohesion);
     (0..rows.div_ceil(ROWS_PER_TASK))
         .into_par_iter()
@@ -54,7 +54,7 @@ pub fn cohesion_pass(
                     unsafe {
                         cohesion.write(k, pull);
                         if pull > 0.0 {
-                            *force.get_mut(k) += pull * (d / dist);
+                            result.get_mut(k).force += pull * (d / dist);
                         }
                     }
                 }
@@ -117,11 +117,11 @@ pub fn rolling_pass(
         pairs.enable_couples();
     }
     let rows = pairs.rows();
-    let (row_start, partner, touching, normal_force) = (
+    let (row_start, partner, touching, result) = (
         &pairs.row_start,
         &pairs.partner,
         &pairs.touching,
-        &pairs.normal_force,
+        &pairs.result,
     );
     let cohesion = (pairs.cohesion.len() == pairs.len()).then_some(&pairs.cohesion);
     let couple = DisjointSlice::new(&mut pairs.couple);
@@ -135,7 +135,7 @@ pub fn rolling_pass(
                         let p = table.get(store.material[i], store.material[j]);
                         let fc = cohesion.map_or(0.0, |c| c[k]);
                         let moment = reduced_radius(store.radius[i], store.radius[j])
-                            * (p.mu_r * normal_force[k] + p.muc_r * fc);
+                            * (p.mu_r * result[k].normal_force + p.muc_r * fc);
                         rolling_couple(
                             moment,
                             store.omega[i] - store.omega[j],

@@ -5,7 +5,7 @@
 use super::lsd::{contact_velocity, normal_force_magnitude, tangential_force, TangentialLaw};
 pub use super::wall_pass::wall_pass;
 use crate::material::PairTable;
-use crate::neighbour::list::PairList;
+use crate::neighbour::list::{PairList, PairResult};
 use crate::neighbour::walls::WallList;
 use crate::store::{DisjointSlice, ParticleStore};
 use crate::walls::{BodyLoad, WallStore};
@@ -40,9 +40,7 @@ pub fn pair_pass(
     let spring = DisjointSlice::new(&mut list.spring);
     let touching = DisjointSlice::new(&mut list.touching);
     let damping = &list.damping;
-    let force = DisjointSlice::new(&mut list.force);
-    let moment = DisjointSlice::new(&mut list.moment);
-    let normal_force = DisjointSlice::new(&mut list.normal_force);
+    let result = DisjointSlice::new(&mut list.result);
     let tasks = rows.div_ceil(ROWS_PER_TASK);
     (0..tasks)
         .into_par_iter()
@@ -68,9 +66,7 @@ pub fn pair_pass(
                                 spring.write(k, Vec3::ZERO);
                             }
                             // zeros keep the gather branch-free
-                            force.write(k, Vec3::ZERO);
-                            moment.write(k, Vec3::ZERO);
-                            normal_force.write(k, 0.0);
+                            result.write(k, PairResult::default());
                             continue;
                         }
                         let dist = dist2.sqrt();
@@ -96,9 +92,14 @@ pub fn pair_pass(
                         let s = spring.get_mut(k);
                         let ft = tangential_force(s, n, vt, opt.spring_dt, &law, fn_mag);
                         touching.write(k, true);
-                        force.write(k, ft - fn_mag * n);
-                        moment.write(k, n.cross(ft));
-                        normal_force.write(k, fn_mag.abs());
+                        result.write(
+                            k,
+                            PairResult {
+                                force: ft - fn_mag * n,
+                                moment: n.cross(ft),
+                                normal_force: fn_mag.abs(),
+                            },
+                        );
                     }
                 }
             }
@@ -155,16 +156,17 @@ pub fn gather(store: &mut ParticleStore, pairs: &PairList, walls: &WallList) {
             let (mut fs, mut ts, mut ns) = (Vec3::ZERO, Vec3::ZERO, 0.0);
             if has_pairs {
                 let mut moments = Vec3::ZERO;
-                for k in pairs.row(i) {
-                    fs += pairs.force[k];
-                    moments += pairs.moment[k];
-                    ns += pairs.normal_force[k];
+                for r in &pairs.result[pairs.row(i)] {
+                    fs += r.force;
+                    moments += r.moment;
+                    ns += r.normal_force;
                 }
-                for q in pairs.col_start[i] as usize..pairs.col_start[i + 1] as usize {
-                    let k = pairs.col_pair[q] as usize;
-                    fs -= pairs.force[k];
-                    moments += pairs.moment[k];
-                    ns += pairs.normal_force[k];
+                let col = pairs.col_start[i] as usize..pairs.col_start[i + 1] as usize;
+                for &k in &pairs.col_pair[col] {
+                    let r = &pairs.result[k as usize];
+                    fs -= r.force;
+                    moments += r.moment;
+                    ns += r.normal_force;
                 }
                 ts += radius[i] * moments;
             }

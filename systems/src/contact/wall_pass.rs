@@ -8,13 +8,15 @@ use super::lsd::{
 use super::pass::LsdOptions;
 use crate::material::PairTable;
 use crate::neighbour::walls::{WallHistory, WallList};
-use crate::store::ParticleStore;
+use crate::store::{DisjointSlice, ParticleStore};
+use crate::walls::analytic::AnalyticShape;
 use crate::walls::query::{sphere_wall_hits, WallHit, WallScratch, MAX_WALL_CONTACTS};
-use crate::walls::WallStore;
+use crate::walls::{PosedGeometry, WallStore};
 use crate::Vec3;
 use rayon::prelude::*;
 
 /// Results of one entry for the step.
+#[derive(Default)]
 struct EntryResult {
     force: Vec3,
     torque: Vec3,
@@ -22,6 +24,9 @@ struct EntryResult {
     normal_force: f64,
     max_ratio: f64,
 }
+
+/// Entries per parallel task: fixed, so results do not depend on the number of threads.
+const ENTRIES_PER_TASK: usize = 128;
 
 /// The LSD pass over all particle–wall entries. Returns the largest overlap / radius.
 pub fn wall_pass(
@@ -31,41 +36,117 @@ pub fn wall_pass(
     table: &PairTable,
     opt: LsdOptions,
 ) -> f64 {
-    let WallList {
-        particle,
-        wall,
-        history,
-        force,
-        torque,
-        couple,
-        body_torque,
-        normal_force,
-        ..
-    } = list;
-    (&*particle, &*wall, history, force)
+    let m = list.len();
+    if m == 0 {
+        return 0.0;
+    }
+    let (particle, wall) = (&list.particle, &list.wall);
+    let history = DisjointSlice::new(&mut list.history);
+    let force = DisjointSlice::new(&mut list.force);
+    let torque = DisjointSlice::new(&mut list.torque);
+    let couple = DisjointSlice::new(&mut list.couple);
+    let body_torque = DisjointSlice::new(&mut list.body_torque);
+    let normal_force = DisjointSlice::new(&mut list.normal_force);
+    (0..m.div_ceil(ENTRIES_PER_TASK))
         .into_par_iter()
-        .zip((torque, couple, body_torque, normal_force).into_par_iter())
-        .with_min_len(128)
-        .map_init(
-            || {
-                (
-                    WallScratch::default(),
-                    Vec::<WallHit>::with_capacity(MAX_WALL_CONTACTS),
-                )
-            },
-            |(scratch, hits), ((&i, &w, h, f), (tq, cp, bt, nf))| {
-                *cp = Vec3::ZERO;
-                let r = entry(
-                    store, i as usize, w as usize, h, walls, table, opt, scratch, hits,
-                );
-                *f = r.force;
-                *tq = r.torque;
-                *bt = r.body_torque;
-                *nf = r.normal_force;
-                r.max_ratio
-            },
-        )
+        .map(|t| {
+            let mut scratch = WallScratch::default();
+            let mut hits = Vec::<WallHit>::new();
+            let mut max_ratio = 0.0f64;
+            for k in t * ENTRIES_PER_TASK..((t + 1) * ENTRIES_PER_TASK).min(m) {
+                let (i, w) = (particle[k] as usize, wall[k] as usize);
+                // SAFETY: entry k belongs to task t only.
+                let r = unsafe {
+                    let h = history.get_mut(k);
+                    match &walls.geometry[w] {
+                        PosedGeometry::Analytic(shape) => {
+                            analytic_entry(store, i, w, shape, h, walls, table, opt)
+                        }
+                        PosedGeometry::Mesh(..) => {
+                            entry(store, i, w, h, walls, table, opt, &mut scratch, &mut hits)
+                        }
+                    }
+                };
+                // SAFETY: as above.
+                unsafe {
+                    couple.write(k, Vec3::ZERO);
+                    force.write(k, r.force);
+                    torque.write(k, r.torque);
+                    body_torque.write(k, r.body_torque);
+                    normal_force.write(k, r.normal_force);
+                }
+                max_ratio = max_ratio.max(r.max_ratio);
+            }
+            max_ratio
+        })
         .reduce(|| 0.0, f64::max)
+}
+
+/// The contact of particle `i` with the analytic body `w`: one contact at most, so the
+/// history is the entry's single spring (the same rule as [`entry`] for one hit).
+#[allow(clippy::too_many_arguments)]
+#[inline]
+fn analytic_entry(
+    store: &ParticleStore,
+    i: usize,
+    w: usize,
+    shape: &AnalyticShape,
+    history: &mut WallHistory,
+    walls: &WallStore,
+    table: &PairTable,
+    opt: LsdOptions,
+) -> EntryResult {
+    let (xi, ri) = (store.pos[i], store.radius[i]);
+    // one-sided shell, as in `sphere_wall_hits`
+    let hit = shape.nearest(xi, 0.0).filter(|sp| sp.distance < ri);
+    let Some(sp) = hit else {
+        if history.count != 0 {
+            *history = WallHistory::default();
+        }
+        return EntryResult::default();
+    };
+    let p = table.get(store.material[i], walls.material[w]);
+    let cn = 2.0 * p.gamma * (p.kn / store.inv_mass[i]).sqrt();
+    let law = TangentialLaw {
+        kt: p.kt,
+        ct: p.ct_over_cn * cn,
+        mu: p.mu,
+    };
+    let body = walls.velocity[w];
+    let n = sp.normal;
+    let overlap = ri - sp.distance;
+    let mut spring = match history.count {
+        0 => Vec3::ZERO,
+        1 => history.spring[0],
+        _ => history.take_nearest(n, &mut [false; MAX_WALL_CONTACTS]),
+    };
+    let v = contact_velocity(
+        store.vel[i],
+        body.at(sp.point),
+        store.omega[i],
+        Vec3::ZERO,
+        ri,
+        0.0,
+        n,
+    );
+    let vn = v.dot(n);
+    let vt = v - vn * n;
+    let fn_mag = normal_force_magnitude(p.kn, cn, overlap, vn, opt.clamp_tension);
+    let ft = tangential_force(&mut spring, n, vt, opt.spring_dt, &law, fn_mag);
+    let f = ft - fn_mag * n;
+    if history.count > 1 {
+        *history = WallHistory::default();
+    }
+    history.count = 1;
+    history.normal[0] = n;
+    history.spring[0] = spring;
+    EntryResult {
+        force: f,
+        torque: contact_torque(ri, n, ft),
+        body_torque: (sp.point - body.origin).cross(-f),
+        normal_force: fn_mag.abs(),
+        max_ratio: overlap / ri,
+    }
 }
 
 /// All contacts of particle `i` with body `w`; updates the entry's history.

@@ -9,6 +9,20 @@ use rayon::prelude::*;
 /// Sentinel for "no previous slot" (a particle new since the last build).
 pub const NO_SLOT: u32 = u32::MAX;
 
+/// The contact result of one pair for the step (zero when not touching), aligned to a
+/// cache line so that the gather's scattered column reads fetch one line per pair.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[repr(C, align(64))]
+pub struct PairResult {
+    /// Force on i, N (j gets −force).
+    pub force: Vec3,
+    /// `n × Ft`, N: the tangential-force torque is `Ri n × Ft` on i and `Rj n × Ft` on j
+    /// (eq. 1.21), so the gather multiplies by each radius.
+    pub moment: Vec3,
+    /// Normal force magnitude, N.
+    pub normal_force: f64,
+}
+
 /// Candidate pairs (i, j > i) in CSR rows, with history and per-step results.
 #[derive(Clone, Debug, Default)]
 pub struct PairList {
@@ -22,16 +36,12 @@ pub struct PairList {
     pub touching: Vec<bool>,
     /// Normal damping Cn = 2γ sqrt(m_red kn) of each pair, N·s/m (computed at build).
     pub damping: Vec<f64>,
-    /// Force on i of the step, N (j gets −force; zero when not touching).
-    pub force: Vec<Vec3>,
-    /// `n × Ft` of the step, N: the tangential-force torque is `Ri n × Ft` on i and
-    /// `Rj n × Ft` on j (eq. 1.21), so the gather multiplies by each radius.
-    pub moment: Vec<Vec3>,
+    /// Force, moment and normal force of the step, one cache line per pair (the gather
+    /// reads each pair once from its row and once from its partner's column).
+    pub result: Vec<PairResult>,
     /// Pure couples on i (j gets the opposite), N·m, e.g. rolling resistance. Empty
     /// unless a plugin that produces couples allocates it (see [`PairList::enable_couples`]).
     pub couple: Vec<Vec3>,
-    /// Normal force magnitude of the step, N (zero when not touching).
-    pub normal_force: Vec<f64>,
     /// Cohesive pull of the step, N (empty unless the cohesion plugin runs).
     pub cohesion: Vec<f64>,
     /// Transpose: column `j` lists the pair indices where j is the partner.
@@ -103,11 +113,9 @@ impl PairList {
             spring: vec![Vec3::ZERO; m],
             touching: vec![false; m],
             damping: vec![0.0; m],
-            force: vec![Vec3::ZERO; m],
-            moment: vec![Vec3::ZERO; m],
+            result: vec![PairResult::default(); m],
             couple: Vec::new(),
             cohesion: Vec::new(),
-            normal_force: vec![0.0; m],
             col_start: Vec::new(),
             col_pair: Vec::new(),
         };
