@@ -13,11 +13,10 @@ use powdersim_systems::material::{
 };
 use powdersim_systems::neighbour::NeighbourSettings;
 use powdersim_systems::resources::{Domain, PhysicsSettings};
-use powdersim_systems::restart::{self, RestartFile};
+use powdersim_systems::restart;
 use powdersim_systems::walls::{
     BodyLoad, BodyVelocity, KinematicMotion, Pose, WallBody, WallGeometry,
 };
-use std::path::Path;
 use std::sync::Arc;
 
 /// An app built from a scenario, with what the driver needs to know about it.
@@ -36,27 +35,7 @@ pub struct BuiltApp {
     pub pending_walls: Vec<(usize, u16)>,
 }
 
-/// Reads and checks a restart file; errors name the file and the fix.
-pub fn read_restart(path: &Path) -> Result<RestartFile, ScenarioError> {
-    let text = std::fs::read_to_string(path).map_err(|e| {
-        ScenarioError(format!(
-            "{}: cannot read the restart file: {e} (run the fill first, or fix the path in particles: Restart(...))",
-            path.display()
-        ))
-    })?;
-    let file: RestartFile = serde_json::from_str(&text).map_err(|e| {
-        ScenarioError(format!(
-            "{}:{}:{}: not a valid restart file: {e} (a `null` where a number belongs is a NaN written by a failed run)",
-            path.display(),
-            e.line(),
-            e.column()
-        ))
-    })?;
-    if let Some(p) = file.problem() {
-        return Err(ScenarioError(format!("{}: {p}", path.display())));
-    }
-    Ok(file)
-}
+pub use crate::restart_file::read_restart;
 
 /// Material names and properties in index order.
 pub fn material_list(s: &Scenario) -> Vec<(String, MaterialProps)> {

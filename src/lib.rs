@@ -15,6 +15,7 @@ pub mod mesh_cmd;
 pub mod outputs;
 pub mod plot;
 pub mod render;
+pub mod restart_file;
 pub mod run;
 pub mod scenario;
 pub mod sweep;

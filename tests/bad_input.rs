@@ -145,7 +145,44 @@ fn nan_in_a_restart_file_is_named() {
     );
     let (code, msg) = check(&text);
     assert_ne!(code, 0);
-    assert!(msg.contains("r.json") && msg.contains("NaN"), "{msg}");
+    assert!(
+        msg.contains("r.json: particles[0] (id 7).x[2] is null, i.e. NaN"),
+        "{msg}"
+    );
+}
+
+#[test]
+fn a_zero_density_is_named() {
+    let (code, msg) = check(&GOOD.replacen("density: 2500.0", "density: 0.0", 1));
+    assert_ne!(code, 0);
+    assert!(
+        msg.contains("bad.ron")
+            && msg.contains("materials.powder.density: 0 must be finite and > 0 kg/m³"),
+        "{msg}"
+    );
+}
+
+#[test]
+fn a_zero_mass_in_a_restart_file_is_named() {
+    let dir = tempfile::tempdir().unwrap();
+    let r = write(
+        dir.path(),
+        "r.json",
+        r#"{"format":"powdersim-restart","version":2,"scenario":"x","time":{"t":0,"dt":1e-6,"step":0},
+        "counters":{"particles_lost":0,"neighbour_builds":0,"max_overlap_ratio":0,"step_max_overlap_ratio":0},
+        "steps_since_build":0,"particles":[{"id":7,"x":[0,0,0],"v":[0,0,0],"w":[0,0,0],"f":[0,0,0],"t":[0,0,0],
+        "r":1e-3,"m":0,"material":"powder","group":0,"x_build":[0,0,0]}],"pairs":[],"wall_contacts":[]}"#,
+    );
+    let text = GOOD.replace(
+        &GOOD[GOOD.find("particles: Fill(").unwrap()..GOOD.find("    output:").unwrap()],
+        &format!("particles: Restart({:?}),\n", r.display().to_string()),
+    );
+    let (code, msg) = check(&text);
+    assert_ne!(code, 0);
+    assert!(
+        msg.contains("r.json: particles[0] (id 7).m = 0 must be finite and > 0"),
+        "{msg}"
+    );
 }
 
 #[test]

@@ -17,6 +17,8 @@ pub mod neighbour;
 pub mod output;
 pub mod resources;
 pub mod restart;
+#[cfg(test)]
+mod restart_tests;
 pub mod sets;
 pub mod stats;
 pub mod store;

@@ -55,7 +55,10 @@ impl MaterialProps {
         need(
             self.density.is_finite() && self.density > 0.0,
             "density",
-            "must be > 0 kg/m³",
+            &format!(
+                "{} must be finite and > 0 kg/m³ (a particle's mass is density × volume; glass is 2500)",
+                self.density
+            ),
         );
         need(
             self.kn.is_finite() && self.kn > 0.0,

@@ -111,23 +111,56 @@ impl RestartFile {
                 self.version
             ));
         }
-        for p in &self.particles {
-            let finite = p.x.is_finite()
-                && p.v.is_finite()
-                && p.w.is_finite()
-                && p.f.is_finite()
-                && p.t.is_finite();
-            if !finite || !p.x_build.is_finite() {
+        if !(self.time.t.is_finite() && self.time.dt.is_finite() && self.time.dt > 0.0) {
+            return Some(format!(
+                "time: t = {} s and dt = {} s must be finite (and dt > 0)",
+                self.time.t, self.time.dt
+            ));
+        }
+        for (i, p) in self.particles.iter().enumerate() {
+            let vectors = [
+                ("x", p.x),
+                ("v", p.v),
+                ("w", p.w),
+                ("f", p.f),
+                ("t", p.t),
+                ("x_build", p.x_build),
+            ];
+            if let Some((field, v)) = vectors.iter().find(|(_, v)| !v.is_finite()) {
                 return Some(format!(
-                    "particle {} has a non-finite position, velocity, spin or force",
+                    "particles[{i}] (id {}).{field} = {v} is not finite: the state was written after a NaN or an \
+                     overflow (restart from restart.before_failure.json, or an earlier file)",
                     p.id
                 ));
             }
-            if !(p.r > 0.0 && p.r.is_finite() && p.m > 0.0 && p.m.is_finite()) {
+            for (field, v) in [("r", p.r), ("m", p.m)] {
+                if !(v > 0.0 && v.is_finite()) {
+                    return Some(format!(
+                        "particles[{i}] (id {}).{field} = {v} must be finite and > 0 (radius in m, mass in kg)",
+                        p.id
+                    ));
+                }
+            }
+        }
+        for (i, c) in self.pairs.iter().enumerate() {
+            if !c.spring.is_finite() {
                 return Some(format!(
-                    "particle {} has radius {} and mass {}: both must be > 0",
-                    p.id, p.r, p.m
+                    "pairs[{i}] (particles {} and {}).spring = {} is not finite",
+                    c.a, c.b, c.spring
                 ));
+            }
+        }
+        for (i, c) in self.wall_contacts.iter().enumerate() {
+            if !c.normals.iter().chain(&c.springs).all(|v| v.is_finite()) {
+                return Some(format!(
+                    "wall_contacts[{i}] (particle {}, wall {}): a normal or spring is not finite",
+                    c.particle, c.wall
+                ));
+            }
+        }
+        for (i, pose) in self.wall_poses_at_build.iter().enumerate() {
+            if !(pose.translation.is_finite() && pose.rotation.is_finite()) {
+                return Some(format!("wall_poses_at_build[{i}] is not finite"));
             }
         }
         None
