@@ -10,11 +10,12 @@ pub const WARN_DT_OVER_TCOL: f64 = 0.1;
 pub const MAX_DT_OVER_TCOL: f64 = 0.25;
 
 /// Largest ω_t·dt (stiffest tangential–rotational contact mode times the step) that
-/// cohesive contacts stand under gfx: a spun cohesive chain locks into rigid rotation at
-/// 0.52 and is driven unstable at 0.78 (tests/rolling_cohesion.rs).
+/// closed contacts stand under gfx: a spun cohesive chain locks into rigid rotation at
+/// 0.52 and is driven unstable at 0.78 (tests/rolling_cohesion.rs); a resting bed comes
+/// to rest at 0.53 and keeps moving at 0.66 and 0.88 (tests/stability_hard.rs).
 pub const MAX_COHESIVE_TANGENTIAL_STEP_GFX: f64 = 0.55;
 /// As [`MAX_COHESIVE_TANGENTIAL_STEP_GFX`] under Verlet, which is stable at 0.26 and not
-/// at 0.52.
+/// at 0.52 (a resting bed keeps moving at 0.44 and blows up at 0.88).
 pub const MAX_COHESIVE_TANGENTIAL_STEP_VERLET: f64 = 0.3;
 
 /// Largest distance a body point may move per step, as a fraction of the smallest
@@ -160,7 +161,9 @@ pub fn check(loaded: &LoadedScenario) -> CheckReport {
             ));
         }
     }
-    if s.physics.cohesion && dt > 0.0 {
+    // Contacts that stay closed (cohesive ones, and those of any bed resting under
+    // gravity) must resolve their stiffest tangential mode, not only the collision.
+    if (s.physics.cohesion || s.physics.gravity.is_some()) && dt > 0.0 {
         if let Some(w_dt) = scenario::largest_tangential_step(s, &kinds, dt) {
             let limit = match s.physics.integrator {
                 powdersim_systems::resources::Integrator::Gfx => MAX_COHESIVE_TANGENTIAL_STEP_GFX,
@@ -168,13 +171,26 @@ pub fn check(loaded: &LoadedScenario) -> CheckReport {
                     MAX_COHESIVE_TANGENTIAL_STEP_VERLET
                 }
             };
-            if w_dt > limit {
+            let mode = if s.physics.spin {
+                "tangential–rotational"
+            } else {
+                "tangential"
+            };
+            if w_dt > limit && s.physics.cohesion {
                 warnings.push(format!(
-                    "time.dt: cohesion keeps contacts closed, and their tangential{} mode is resolved at ω_t·dt = \
+                    "time.dt: cohesion keeps contacts closed, and their {mode} mode is resolved at ω_t·dt = \
                      {w_dt:.2}, above {limit} for this integrator: a cohesive bed then gains energy and never settles \
                      (spins pumped to tens of rad/s); use dt ≤ {:.2e} s",
-                    if s.physics.spin { "–rotational" } else { "" },
                     dt * limit / w_dt
+                ));
+            } else if w_dt > limit {
+                warnings.push(format!(
+                    "time.dt: the contacts of a bed at rest stay closed, and their {mode} mode is resolved at \
+                     ω_t·dt = {w_dt:.2}, above {limit} for this integrator: a resting bed then never comes to rest \
+                     (speeds of 1e-4 to 1e-2 m/s persist and it slowly compacts; tests/stability_hard.rs); use \
+                     dt ≤ {:.2e} s{}",
+                    dt * limit / w_dt,
+                    if s.physics.spin { " or switch spin off" } else { "" }
                 ));
             }
         }
