@@ -4,6 +4,7 @@
 
 pub mod app;
 pub mod bench;
+pub mod bench_costs;
 pub mod check;
 pub mod ft4_experiment;
 pub mod ft4_plots;

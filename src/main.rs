@@ -77,6 +77,10 @@ enum Command {
         /// Switch particle spin off (the cost of spin is the difference).
         #[arg(long)]
         no_spin: bool,
+        /// Measure every feature variant in turn (plain, no spin, +rolling, +cohesion,
+        /// +blade, all on) for --seconds each and print the cost of each against plain.
+        #[arg(long, visible_alias = "costs", conflicts_with_all = ["blade", "rolling", "cohesion", "no_spin"])]
+        plugin_costs: bool,
     },
     /// Convert GFX Material.in (and Control.in) into a scenario, printed as RON on stdout.
     ImportGfx {
@@ -314,6 +318,7 @@ fn real_main(cli: Cli) -> anyhow::Result<ExitCode> {
             rolling,
             cohesion,
             no_spin,
+            plugin_costs,
         } => {
             let opts = powdersim::bench::BenchOptions {
                 particles,
@@ -324,6 +329,17 @@ fn real_main(cli: Cli) -> anyhow::Result<ExitCode> {
                 cohesion,
                 no_spin,
             };
+            if plugin_costs {
+                let r = with_pool(threads, || {
+                    powdersim::bench_costs::plugin_costs(&opts, !json)
+                })??;
+                if json {
+                    println!("{}", serde_json::to_string(&r)?);
+                } else {
+                    print!("{}", powdersim::bench_costs::cost_table(&r));
+                }
+                return Ok(ExitCode::SUCCESS);
+            }
             let r = with_pool(threads, || powdersim::bench::bench(&opts, !json))??;
             if json {
                 println!("{}", serde_json::to_string(&r)?);
