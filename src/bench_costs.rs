@@ -78,8 +78,10 @@ pub struct CostRow {
 pub struct CostReport {
     /// Rayon threads.
     pub threads: usize,
-    /// Wall seconds requested per variant.
+    /// Wall seconds requested per variant and round.
     pub seconds: f64,
+    /// Rounds over all variants; each row is the variant's fastest round.
+    pub rounds: usize,
     /// One row per variant, plain first.
     pub rows: Vec<CostRow>,
 }
@@ -119,11 +121,12 @@ pub fn format_cost(first: bool, cost: f64) -> String {
 /// against the plain bed, neighbour builds).
 pub fn cost_table(report: &CostReport) -> String {
     let mut out = format!(
-        "bench --plugin-costs: {} particles, {} thread(s), {} s per variant\n\n\
+        "bench --plugin-costs: {} particles, {} thread(s), best of {} round(s) of {} s per variant\n\n\
          | variant | particle-steps/s | cost per step vs plain | neighbour builds |\n\
          |---|---|---|---|\n",
         report.rows.first().map(|r| r.particles).unwrap_or(0),
         report.threads,
+        report.rounds,
         report.seconds
     );
     for (i, r) in report.rows.iter().enumerate() {
@@ -138,18 +141,43 @@ pub fn cost_table(report: &CostReport) -> String {
     out
 }
 
-/// Runs every variant in the current rayon pool, plain first.
-pub fn plugin_costs(base: &BenchOptions, progress: bool) -> anyhow::Result<CostReport> {
-    let mut results = Vec::new();
-    for v in &VARIANTS {
-        if progress {
-            eprintln!("bench: {} ...", v.name);
+/// Runs every variant in the current rayon pool, plain first, `rounds` times over
+/// (interleaved, so a drift of the machine's speed hits every variant alike), and keeps
+/// each variant's fastest round.
+pub fn plugin_costs(
+    base: &BenchOptions,
+    rounds: usize,
+    progress: bool,
+) -> anyhow::Result<CostReport> {
+    let mut best: Vec<Option<BenchResult>> = vec![None; VARIANTS.len()];
+    for round in 0..rounds.max(1) {
+        for (v, slot) in VARIANTS.iter().zip(best.iter_mut()) {
+            if progress {
+                eprintln!(
+                    "bench: round {} of {}: {} ...",
+                    round + 1,
+                    rounds.max(1),
+                    v.name
+                );
+            }
+            let r = bench(&variant_options(base, v), progress)?;
+            if slot
+                .as_ref()
+                .is_none_or(|b| r.particle_steps_per_second > b.particle_steps_per_second)
+            {
+                *slot = Some(r);
+            }
         }
-        results.push((v.name, bench(&variant_options(base, v), progress)?));
     }
+    let results: Vec<(&str, BenchResult)> = VARIANTS
+        .iter()
+        .zip(best)
+        .filter_map(|(v, r)| r.map(|r| (v.name, r)))
+        .collect();
     Ok(CostReport {
         threads: rayon::current_num_threads(),
         seconds: base.seconds,
+        rounds: rounds.max(1),
         rows: cost_rows(&results),
     })
 }

@@ -81,6 +81,10 @@ enum Command {
         /// +blade, all on) for --seconds each and print the cost of each against plain.
         #[arg(long, visible_alias = "costs", conflicts_with_all = ["blade", "rolling", "cohesion", "no_spin"])]
         plugin_costs: bool,
+        /// With --plugin-costs: rounds over all variants (interleaved); each row keeps
+        /// its fastest round.
+        #[arg(long, default_value_t = 3, requires = "plugin_costs")]
+        rounds: usize,
     },
     /// Convert GFX Material.in (and Control.in) into a scenario, printed as RON on stdout.
     ImportGfx {
@@ -319,6 +323,7 @@ fn real_main(cli: Cli) -> anyhow::Result<ExitCode> {
             cohesion,
             no_spin,
             plugin_costs,
+            rounds,
         } => {
             let opts = powdersim::bench::BenchOptions {
                 particles,
@@ -331,7 +336,7 @@ fn real_main(cli: Cli) -> anyhow::Result<ExitCode> {
             };
             if plugin_costs {
                 let r = with_pool(threads, || {
-                    powdersim::bench_costs::plugin_costs(&opts, !json)
+                    powdersim::bench_costs::plugin_costs(&opts, rounds, !json)
                 })??;
                 if json {
                     println!("{}", serde_json::to_string(&r)?);
