@@ -4,6 +4,7 @@
 
 pub mod app;
 pub mod bench;
+pub mod bench_costs;
 pub mod check;
 pub mod ft4_experiment;
 pub mod ft4_plots;
@@ -15,6 +16,7 @@ pub mod mesh_cmd;
 pub mod outputs;
 pub mod plot;
 pub mod render;
+pub mod restart_file;
 pub mod run;
 pub mod scenario;
 pub mod sweep;
