@@ -57,8 +57,9 @@ pub fn overlap_stats(store: &ParticleStore, lists: &ContactLists) -> (usize, f64
         for k in p.row(i) {
             if p.touching[k] {
                 let j = p.partner[k] as usize;
-                let rs = store.radius[i] + store.radius[j];
-                let ov = (rs - (store.pos[j] - store.pos[i]).length()) / rs;
+                let (ri, rj) = (store.radius[i], store.radius[j]);
+                // over the smaller diameter, like the contact pass and the guards
+                let ov = (ri + rj - (store.pos[j] - store.pos[i]).length()) / (2.0 * ri.min(rj));
                 n += 1;
                 sum += ov;
                 max = max.max(ov);

@@ -24,7 +24,8 @@ pub struct LsdOptions {
 /// Rows per parallel task: fixed, so results do not depend on the number of threads.
 const ROWS_PER_TASK: usize = 128;
 
-/// The LSD pass over all candidate pairs. Returns the largest overlap / (Ri + Rj).
+/// The LSD pass over all candidate pairs. Returns the largest overlap over the smaller
+/// diameter of its pair, 2 min(Ri, Rj).
 pub fn pair_pass(
     store: &ParticleStore,
     list: &mut PairList,
@@ -76,7 +77,8 @@ pub fn pair_pass(
                             Vec3::Z
                         };
                         let overlap = rsum - dist;
-                        max_ratio = max_ratio.max(overlap / rsum);
+                        // overlap over the smaller diameter, as the guards are documented
+                        max_ratio = max_ratio.max(overlap / (2.0 * ri.min(rj)));
                         let p = table.get(mat_i, store.material[j]);
                         let cn = damping[k];
                         let v = contact_velocity(vi, store.vel[j], wi, store.omega[j], ri, rj, n);
