@@ -14,6 +14,7 @@ use powdersim_systems::ft4::energy::{
     Traverse,
 };
 use powdersim_systems::ft4::gradient::sample_energy_gradient;
+use powdersim_systems::ft4::means::downward_test_means;
 use powdersim_systems::ft4::programme::{Ft4Programme, SegmentKind, SegmentLabel};
 use powdersim_systems::walls::kinematics::Motion;
 use serde::Serialize;
@@ -103,6 +104,10 @@ pub struct Ft4Report {
     pub bed_height_mm: f64,
     /// Conditioned bulk density, g/ml.
     pub cbd_g_per_ml: f64,
+    /// Time-averaged axial force over the BFE downward traverse, N.
+    pub mean_axial_force_N: Option<f64>,
+    /// Time-averaged torque over the BFE downward traverse, mN·m.
+    pub mean_torque_mNm: Option<f64>,
     /// Number of samples.
     pub ft4_samples: usize,
     /// Energy of every test traverse, in programme order.
@@ -143,6 +148,8 @@ pub fn write_report(
         } else {
             0.0
         },
+        mean_axial_force_N: None,
+        mean_torque_mNm: None,
         ft4_samples: samples.len(),
         cycles: Vec::new(),
         stability_index: None,
@@ -154,6 +161,10 @@ pub fn write_report(
         "time_s,height_mm,penetration_mm,axial_force_N,force_x_N,force_y_N,force_z_N,force_magnitude_N,\
          torque_mNm,omega_rad_s,energy_mJ,energy_thesis_formula_mJ,energy_gradient_mJ_per_mm,segment,cycle,kind\n",
     );
+    if let Some(m) = downward_test_means(samples, series.labels, series.bfe_cycle) {
+        report.mean_axial_force_N = Some(m.axial_force);
+        report.mean_torque_mNm = Some(1e3 * m.torque);
+    }
     let (mut cum, mut cum_thesis) = (vec![0.0], vec![0.0]);
     let mut gradient = vec![None; samples.len()];
     if samples.len() >= 2 {

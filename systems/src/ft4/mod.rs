@@ -7,6 +7,7 @@ pub mod energy;
 pub mod experiment;
 pub mod gradient;
 pub mod lowess;
+pub mod means;
 pub mod programme;
 pub mod sampler;
 
