@@ -142,6 +142,9 @@ pub fn build(loaded: &LoadedScenario) -> Result<BuiltApp, ScenarioError> {
     {
         app.add_plugins(KinematicsPlugin);
     }
+    if let Some(crate::scenario::TesterSpec::Collision(c)) = &s.tester {
+        app.add_plugins(CollisionProbePlugin { a: c.a, b: c.b });
+    }
     if let Some(crate::scenario::TesterSpec::Ft4(t)) = &s.tester {
         if let Some(i) = s.walls.iter().position(|w| w.name == t.blade) {
             let body = wall_order(s).iter().position(|&k| k == i).unwrap_or(i);

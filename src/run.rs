@@ -97,6 +97,9 @@ pub struct Summary {
     /// The FT4 flow energies, when the scenario has the FT4 tester.
     #[serde(flatten)]
     pub ft4: Option<crate::ft4_report::Ft4Report>,
+    /// The collision probe's figures, when the scenario has the Collision tester.
+    #[serde(flatten)]
+    pub collision: Option<crate::collision_report::CollisionReport>,
     /// (VTK frames, EnSight steps) written; not in summary.json (its format is fixed).
     #[serde(skip)]
     pub visual_frames: (usize, usize),
@@ -489,8 +492,10 @@ pub fn run(loaded: LoadedScenario, opts: &RunOptions) -> anyhow::Result<Summary>
         }
         _ => None,
     };
+    let collision = crate::collision_report::collision_report(sim.world());
     let summary = Summary {
         ft4,
+        collision,
         scenario: scenario.name.clone(),
         status,
         particles_initial,

@@ -14,9 +14,11 @@
 //! | [`CohesionPlugin`] | linear cohesion across the cohesive zones |
 //! | [`KinematicsPlugin`] | prescribed motion of wall bodies (FT4 helix, phases, constant) |
 //! | [`Ft4TesterPlugin`] | FT4 blade sampling (height, axial force, torque) for BFE / SE |
+//! | [`CollisionProbePlugin`] | first contact of two particles: restitution, contact time |
 
 mod core;
 mod physics;
+mod probe;
 
 pub use core::{CorePlugin, EnabledPlugins};
 pub use physics::{
@@ -24,6 +26,7 @@ pub use physics::{
     IntegratorPlugin, KinematicsPlugin, LogPlugin, LsdContactPlugin, RollingResistancePlugin,
     SpinPlugin,
 };
+pub use probe::CollisionProbePlugin;
 
 /// Records a plugin's name in [`EnabledPlugins`] (called from each plugin's `build`).
 pub fn register_plugin_name(app: &mut bevy_app::App, name: &str) {

@@ -209,6 +209,19 @@ pub fn validate(s: &Scenario) -> Vec<String> {
             }
         }
     }
+    if let (Some(TesterSpec::Collision(c)), ParticleSource::List(l)) = (&s.tester, &s.particles) {
+        for (field, id) in [("a", c.a), ("b", c.b)] {
+            if id as usize >= l.len() {
+                out.push(format!(
+                    "tester.Collision.{field}: particle id {id} does not exist (the List has ids 0..{})",
+                    l.len().saturating_sub(1)
+                ));
+            }
+        }
+        if c.a == c.b {
+            out.push("tester.Collision: a and b are the same particle (give two ids)".into());
+        }
+    }
     match &s.particles {
         ParticleSource::Fill(f) => {
             if !known(&f.material) {

@@ -78,6 +78,25 @@ pub enum TesterSpec {
     /// The FT4 rheometer: the blade (a wall moving along `Ft4Helix`) is sampled and the
     /// flow energies (BFE on the way down, SE on the way up) reported.
     Ft4(Ft4Spec),
+    /// A binary-collision probe: the first contact of particles `a` and `b` (ids), whose
+    /// restitution and contact time summary.json reports beside the analytic values.
+    Collision(CollisionSpec),
+}
+
+/// Collision probe settings.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CollisionSpec {
+    /// Id of the first particle (a `List` source numbers its particles from 0).
+    #[serde(default)]
+    pub a: u64,
+    /// Id of the second particle.
+    #[serde(default = "one_id")]
+    pub b: u64,
+}
+
+fn one_id() -> u64 {
+    1
 }
 
 /// FT4 tester settings.

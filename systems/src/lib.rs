@@ -15,6 +15,7 @@ pub mod integrate;
 pub mod material;
 pub mod neighbour;
 pub mod output;
+pub mod probe;
 pub mod resources;
 pub mod restart;
 pub mod sets;
