@@ -5,6 +5,7 @@
 pub mod app;
 pub mod bench;
 pub mod check;
+pub mod collision_report;
 pub mod ft4_experiment;
 pub mod ft4_plots;
 pub mod ft4_report;
@@ -17,6 +18,7 @@ pub mod plot;
 pub mod render;
 pub mod run;
 pub mod scenario;
+pub mod study;
 pub mod sweep;
 
 pub use powdersim_plugins as plugins;

@@ -111,6 +111,24 @@ enum Command {
         #[arg(long, value_name = "N")]
         max_runs: Option<usize>,
     },
+    /// Run a scenario along a ladder of settings and tabulate wall time against error
+    /// (resumable; README "Speed against error").
+    Study {
+        /// Study file (RON, `Study(...)`).
+        study: PathBuf,
+        /// Runs at a time (default: the file's `jobs`, else 1).
+        #[arg(long, short = 'j')]
+        jobs: Option<usize>,
+        /// Threads per run (default: the cores divided by the runs at a time).
+        #[arg(long)]
+        threads: Option<usize>,
+        /// Output folder (default: the file's `out`).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Rebuild study.md, study.csv and study.png from the runs' folders without running.
+        #[arg(long)]
+        collect: bool,
+    },
     /// Draw one frame of a run's VTK series (DIR/vtk/) as a PNG, without a display: the
     /// vessel cut open, the blade and the particles coloured by speed.
     Render {
@@ -374,6 +392,24 @@ fn real_main(cli: Cli) -> anyhow::Result<ExitCode> {
                 interrupt: Arc::new(AtomicBool::new(false)),
             };
             Ok(ExitCode::from(powdersim::sweep::cli(&opts)?))
+        }
+        Command::Study {
+            study,
+            jobs,
+            threads,
+            out,
+            collect,
+        } => {
+            let opts = powdersim::study::StudyOptions {
+                file: study,
+                jobs,
+                threads,
+                out,
+                collect,
+                exe: std::env::current_exe()?,
+                interrupt: Arc::new(AtomicBool::new(false)),
+            };
+            Ok(ExitCode::from(powdersim::study::cli(&opts)?))
         }
         Command::Render {
             dir,

@@ -94,7 +94,7 @@ impl Figure {
 }
 
 /// Registers the embedded font as "sans-serif" once; the error says what failed.
-fn ensure_font() -> anyhow::Result<()> {
+pub fn ensure_font() -> anyhow::Result<()> {
     static DONE: OnceLock<Result<(), String>> = OnceLock::new();
     DONE.get_or_init(|| {
         plotters::style::register_font("sans-serif", FontStyle::Normal, FONT)

@@ -1,0 +1,263 @@
+//! `powdersim study STUDY.ron`: a scenario along a ladder of settings (dt, integrator,
+//! neighbour rebuild rule, particle size, ...), each rung a `powdersim run` child process
+//! through the sweep machinery (resumable, N at a time), then a table of wall time,
+//! particle-steps/s, the metrics, their error against a reference, and the largest
+//! overlap (DIR/study.md, DIR/study.csv) and a plot of wall time against error with the
+//! Pareto front (DIR/study.png).
+//!
+//! - [`spec`]: the study file;
+//! - [`report`]: rows, errors, noise floor, Pareto front;
+//! - [`table`]: study.md and study.csv;
+//! - [`plot`]: the figure.
+
+pub mod plot;
+pub mod report;
+pub mod spec;
+pub mod table;
+
+use crate::sweep::plan::PlannedRun;
+use crate::sweep::runner;
+use crate::sweep::spec::{LoadedSweep, OrderedMap, Sweep, SweepMode};
+use serde_json::Value;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::AtomicBool;
+use std::sync::Arc;
+
+/// Bad study input; the message names the file, the field and the fix.
+#[derive(Debug, thiserror::Error)]
+#[error("{0}")]
+pub struct StudyError(pub String);
+
+/// Options of `powdersim study`.
+#[derive(Clone, Debug)]
+pub struct StudyOptions {
+    /// The study file.
+    pub file: PathBuf,
+    /// Runs at a time (overrides the file's `jobs`).
+    pub jobs: Option<usize>,
+    /// Rayon threads per run (default: cores / jobs).
+    pub threads: Option<usize>,
+    /// Output folder (overrides the file's `out`).
+    pub out: Option<PathBuf>,
+    /// Only rebuild the tables and the plot from the runs' folders.
+    pub collect: bool,
+    /// The binary that runs each rung.
+    pub exe: PathBuf,
+    /// Set by Ctrl-C.
+    pub interrupt: Arc<AtomicBool>,
+}
+
+/// What a study invocation did.
+#[derive(Clone, Debug)]
+pub struct StudyReport {
+    /// Rungs in the study.
+    pub rungs: usize,
+    /// What happened to the rungs run now.
+    pub outcome: runner::Outcome,
+    /// The table.
+    pub table: report::StudyTable,
+    /// DIR/study.md, DIR/study.csv, DIR/study.png.
+    pub files: [PathBuf; 3],
+}
+
+/// A sweep over the base scenario with these parameter sets (the study's `set` first).
+fn as_sweep(
+    loaded: &spec::LoadedStudy,
+    sets: Vec<OrderedMap<Value>>,
+    extra: &OrderedMap<Value>,
+) -> LoadedSweep {
+    let s = &loaded.study;
+    let mut set = s.set.clone();
+    set.0.extend(extra.0.iter().cloned());
+    LoadedSweep {
+        sweep: Sweep {
+            name: s.name.clone(),
+            description: s.description.clone(),
+            base: s.base.clone(),
+            out: s.out.clone(),
+            mode: SweepMode::List(sets),
+            set,
+            jobs: s.jobs,
+            metrics: s.metrics.clone(),
+        },
+        path: loaded.path.clone(),
+        base: loaded.base.clone(),
+    }
+}
+
+/// Plans every rung (checking its overrides against the base); rungs on the shared fill
+/// start from `fill_restart` when it is given.
+fn plan_rungs(
+    loaded: &spec::LoadedStudy,
+    out: &Path,
+    fill_restart: Option<&Path>,
+) -> anyhow::Result<Vec<PlannedRun>> {
+    let sets = loaded
+        .rungs
+        .iter()
+        .map(|r| OrderedMap(r.set.clone()))
+        .collect();
+    let mut runs =
+        crate::sweep::plan::plan(&as_sweep(loaded, sets, &OrderedMap::default()), out, &[])?;
+    if let Some(restart) = fill_restart {
+        let base = crate::scenario::load(&loaded.base, &[])?;
+        for (run, rung) in runs.iter_mut().zip(&loaded.rungs) {
+            if rung.shared_fill {
+                run.overrides.push(format!(
+                    "particles={}",
+                    serde_json::json!({ "Restart": restart.display().to_string() })
+                ));
+                let s = crate::scenario::apply_overrides(&base.scenario, &run.overrides).map_err(
+                    |e| {
+                        StudyError(format!(
+                            "{}: rung {:?}: {e}",
+                            loaded.path.display(),
+                            rung.name
+                        ))
+                    },
+                )?;
+                run.scenario = serde_json::to_value(&s)?;
+            }
+        }
+    }
+    Ok(runs)
+}
+
+/// Runs the shared fill once (skipped when done) and returns its restart file.
+fn shared_fill(
+    loaded: &spec::LoadedStudy,
+    out: &Path,
+    ex: &runner::Executor,
+) -> anyhow::Result<PathBuf> {
+    let fill = loaded.study.shared_fill.clone().unwrap_or_default();
+    let sweep = as_sweep(loaded, vec![OrderedMap::default()], &fill.set);
+    let mut runs = crate::sweep::plan::plan(&sweep, out, &[])?;
+    let mut run = runs.remove(0);
+    run.dir = out.join("fill");
+    if !runner::is_done(&run) {
+        println!(
+            "study {}: the shared fill (into {})",
+            loaded.study.name,
+            run.dir.display()
+        );
+        let o = runner::execute(ex, vec![&run], &|| {});
+        if o.completed != 1 {
+            return Err(StudyError(format!(
+                "the shared fill did not complete (see {}/stderr.log and run.json; fix it and run the study again)",
+                run.dir.display()
+            ))
+            .into());
+        }
+    }
+    let restart = std::path::absolute(run.dir.join("fill.restart.json"))?;
+    if !restart.exists() {
+        return Err(StudyError(format!(
+            "{}: the shared fill wrote no fill.restart.json (its base scenario must fill: particles: Fill(...))",
+            run.dir.display()
+        ))
+        .into());
+    }
+    Ok(restart)
+}
+
+/// Loads a study file and checks every rung's overrides against the base scenario
+/// without running anything; returns the number of rungs.
+pub fn check(file: &Path) -> anyhow::Result<usize> {
+    let loaded = spec::load(file)?;
+    report::NoiseSource::from_spec(&loaded.study)?;
+    Ok(plan_rungs(&loaded, Path::new(&loaded.study.out), None)?.len())
+}
+
+/// Runs (or with `collect`, only tabulates) a study.
+pub fn run(opts: &StudyOptions) -> anyhow::Result<StudyReport> {
+    let loaded = spec::load(&opts.file)?;
+    if opts.jobs == Some(0) || opts.threads == Some(0) {
+        return Err(StudyError("--jobs and --threads must be 1 or more".into()).into());
+    }
+    let out = opts
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from(&loaded.study.out));
+    // every rung's overrides are checked before anything runs
+    let mut runs = plan_rungs(&loaded, &out, None)?;
+    let noise = report::NoiseSource::from_spec(&loaded.study)?;
+    let jobs = opts.jobs.unwrap_or(loaded.study.jobs).max(1);
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let ex = runner::Executor {
+        exe: opts.exe.clone(),
+        base: loaded.base.clone(),
+        jobs,
+        threads: opts.threads.unwrap_or((cores / jobs).max(1)),
+        interrupt: opts.interrupt.clone(),
+    };
+    let mut outcome = runner::Outcome::default();
+    let uses_fill = loaded.rungs.iter().any(|r| r.shared_fill);
+    if uses_fill {
+        let restart = if opts.collect {
+            std::path::absolute(out.join("fill").join("fill.restart.json"))?
+        } else {
+            shared_fill(&loaded, &out, &ex)?
+        };
+        runs = plan_rungs(&loaded, &out, Some(&restart))?;
+    }
+    let tabulate = || -> anyhow::Result<report::StudyTable> {
+        let t = report::build(&loaded, &runs, &noise);
+        table::write(&t, &loaded, &out)?;
+        Ok(t)
+    };
+    if !opts.collect {
+        let (done, todo): (Vec<&PlannedRun>, Vec<&PlannedRun>) =
+            runs.iter().partition(|r| runner::is_done(r));
+        outcome.skipped = done.len();
+        println!(
+            "study {}: {} rungs; {} to run ({} completed before), {jobs} at a time, {} thread(s) each",
+            loaded.study.name,
+            runs.len(),
+            todo.len(),
+            done.len(),
+            ex.threads
+        );
+        let ran = runner::execute(&ex, todo, &|| {
+            if let Err(e) = tabulate() {
+                eprintln!("warning: cannot write the study table: {e:#}");
+            }
+        });
+        outcome.completed = ran.completed;
+        outcome.failed = ran.failed;
+        outcome.interrupted = ran.interrupted;
+    }
+    let table = tabulate()?;
+    Ok(StudyReport {
+        rungs: runs.len(),
+        outcome,
+        table,
+        files: ["study.md", "study.csv", "study.png"].map(|f| out.join(f)),
+    })
+}
+
+/// The CLI's `study` command: runs, prints the table's place, returns the exit code (0
+/// all rungs completed, 1 some failed, 130 interrupted).
+pub fn cli(opts: &StudyOptions) -> anyhow::Result<u8> {
+    let interrupt = opts.interrupt.clone();
+    let _ = ctrlc::set_handler(move || interrupt.store(true, std::sync::atomic::Ordering::Relaxed));
+    let r = run(opts)?;
+    let o = &r.outcome;
+    println!(
+        "{} rungs: {} completed now, {} skipped (completed before), {} failed, {} interrupted",
+        r.rungs, o.completed, o.skipped, o.failed, o.interrupted
+    );
+    print!("{}", r.table.noise_lines().join(""));
+    println!(
+        "tables and plot: {}, {}, {}",
+        r.files[0].display(),
+        r.files[1].display(),
+        r.files[2].display()
+    );
+    Ok(if o.interrupted > 0 {
+        130
+    } else if o.failed > 0 {
+        1
+    } else {
+        0
+    })
+}
