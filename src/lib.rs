@@ -6,6 +6,7 @@ pub mod app;
 pub mod bench;
 pub mod bench_costs;
 pub mod check;
+pub mod collision_report;
 pub mod ft4_experiment;
 pub mod ft4_plots;
 pub mod ft4_report;
@@ -19,6 +20,7 @@ pub mod render;
 pub mod restart_file;
 pub mod run;
 pub mod scenario;
+pub mod study;
 pub mod sweep;
 
 pub use powdersim_plugins as plugins;
