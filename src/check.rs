@@ -12,7 +12,7 @@ pub const MAX_DT_OVER_TCOL: f64 = 0.25;
 /// Largest ω_t·dt (stiffest tangential–rotational contact mode times the step) that
 /// closed contacts stand under gfx: a spun cohesive chain locks into rigid rotation at
 /// 0.52 and is driven unstable at 0.78 (tests/rolling_cohesion.rs); a resting bed comes
-/// to rest at 0.53 and keeps moving at 0.66 and 0.88 (tests/stability_hard.rs).
+/// to rest at 0.53 and keeps moving at 0.66 and 0.88 (tests/stability_rest.rs).
 pub const MAX_COHESIVE_TANGENTIAL_STEP_GFX: f64 = 0.55;
 /// As [`MAX_COHESIVE_TANGENTIAL_STEP_GFX`] under Verlet, which is stable at 0.26 and not
 /// at 0.52 (a resting bed keeps moving at 0.44 and blows up at 0.88).
@@ -187,8 +187,8 @@ pub fn check(loaded: &LoadedScenario) -> CheckReport {
                 warnings.push(format!(
                     "time.dt: the contacts of a bed at rest stay closed, and their {mode} mode is resolved at \
                      ω_t·dt = {w_dt:.2}, above {limit} for this integrator: a resting bed then never comes to rest \
-                     (speeds of 1e-4 to 1e-2 m/s persist and it slowly compacts; tests/stability_hard.rs); use \
-                     dt ≤ {:.2e} s{}",
+                     (speeds of 1e-4 to 1e-2 m/s persist and it slowly compacts; tests/stability_rest.rs) and an \
+                     FT4 BFE is far from its converged value (README, \"Speed against error\"); use dt ≤ {:.2e} s{}",
                     dt * limit / w_dt,
                     if s.physics.spin { " or switch spin off" } else { "" }
                 ));
