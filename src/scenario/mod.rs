@@ -28,12 +28,7 @@ pub struct LoadedScenario {
 impl LoadedScenario {
     /// Resolves a path written in the scenario relative to the scenario's folder.
     pub fn resolve(&self, p: &str) -> PathBuf {
-        let p = Path::new(p);
-        if p.is_absolute() {
-            p.to_path_buf()
-        } else {
-            self.path.parent().unwrap_or(Path::new(".")).join(p)
-        }
+        crate::io::resolve_beside(&self.path, p)
     }
 }
 

@@ -216,12 +216,7 @@ pub fn load(path: &Path) -> Result<LoadedStudy, StudyError> {
     }
     let rungs = rungs(&study);
     check(&study, &rungs).map_err(|e| StudyError(format!("{}: {e}", path.display())))?;
-    let base = Path::new(&study.base);
-    let base = if base.is_absolute() {
-        base.to_path_buf()
-    } else {
-        path.parent().unwrap_or(Path::new(".")).join(base)
-    };
+    let base = crate::io::resolve_beside(path, &study.base);
     Ok(LoadedStudy {
         study,
         path: path.to_path_buf(),

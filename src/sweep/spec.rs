@@ -120,12 +120,7 @@ pub fn load(path: &Path) -> Result<LoadedSweep, SweepError> {
             .to_string();
     }
     check_shape(&sweep).map_err(|e| SweepError(format!("{}: {e}", path.display())))?;
-    let base = Path::new(&sweep.base);
-    let base = if base.is_absolute() {
-        base.to_path_buf()
-    } else {
-        path.parent().unwrap_or(Path::new(".")).join(base)
-    };
+    let base = crate::io::resolve_beside(path, &sweep.base);
     Ok(LoadedSweep {
         sweep,
         path: path.to_path_buf(),

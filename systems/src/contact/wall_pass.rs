@@ -11,7 +11,7 @@ use crate::neighbour::walls::{WallHistory, WallList};
 use crate::store::{DisjointSlice, ParticleStore};
 use crate::walls::analytic::AnalyticShape;
 use crate::walls::query::{sphere_wall_hits, WallHit, WallScratch, MAX_WALL_CONTACTS};
-use crate::walls::{PosedGeometry, WallStore};
+use crate::walls::{BodyVelocity, PosedGeometry, WallStore};
 use crate::Vec3;
 use rayon::prelude::*;
 
@@ -82,6 +82,55 @@ pub fn wall_pass(
         .reduce(|| 0.0, f64::max)
 }
 
+/// The LSD law of particle `i` against body `w`: the pair's stiffness, its damping
+/// Cn = 2γ sqrt(m kn) (the wall as infinite mass) and the tangential law.
+#[inline]
+fn wall_law(
+    store: &ParticleStore,
+    i: usize,
+    w: usize,
+    walls: &WallStore,
+    table: &PairTable,
+) -> (f64, f64, TangentialLaw) {
+    let p = table.get(store.material[i], walls.material[w]);
+    let cn = 2.0 * p.gamma * (p.kn / store.inv_mass[i]).sqrt();
+    let law = TangentialLaw {
+        kt: p.kt,
+        ct: p.ct_over_cn * cn,
+        mu: p.mu,
+    };
+    (p.kn, cn, law)
+}
+
+/// Applies the LSD law at one contact `hit` of particle `i` with the body moving at
+/// `body`, advancing `spring`, and adds its loads to `out`.
+#[allow(clippy::too_many_arguments)]
+#[inline]
+fn add_contact(
+    out: &mut EntryResult,
+    store: &ParticleStore,
+    i: usize,
+    hit: &WallHit,
+    body: &BodyVelocity,
+    (kn, cn, law): (f64, f64, TangentialLaw),
+    spring: &mut Vec3,
+    opt: LsdOptions,
+) {
+    let (ri, n) = (store.radius[i], hit.normal);
+    let vw = body.at(hit.point);
+    let v = contact_velocity(store.vel[i], vw, store.omega[i], Vec3::ZERO, ri, 0.0, n);
+    let vn = v.dot(n);
+    let vt = v - vn * n;
+    let fn_mag = normal_force_magnitude(kn, cn, hit.overlap, vn, opt.clamp_tension);
+    let ft = tangential_force(spring, n, vt, opt.spring_dt, &law, fn_mag);
+    let f = ft - fn_mag * n;
+    out.force += f;
+    out.torque += contact_torque(ri, n, ft);
+    out.body_torque += (hit.point - body.origin).cross(-f);
+    out.normal_force += fn_mag.abs();
+    out.max_ratio = out.max_ratio.max(hit.overlap / ri);
+}
+
 /// The contact of particle `i` with the analytic body `w`: one contact at most, so the
 /// history is the entry's single spring (the same rule as [`entry`] for one hit).
 #[allow(clippy::too_many_arguments)]
@@ -96,57 +145,46 @@ fn analytic_entry(
     table: &PairTable,
     opt: LsdOptions,
 ) -> EntryResult {
-    let (xi, ri) = (store.pos[i], store.radius[i]);
+    let mut out = EntryResult::default();
+    let ri = store.radius[i];
     // one-sided shell, as in `sphere_wall_hits`
-    let hit = shape.nearest(xi, 0.0).filter(|sp| sp.distance < ri);
-    let Some(sp) = hit else {
+    let Some(sp) = shape
+        .nearest(store.pos[i], 0.0)
+        .filter(|sp| sp.distance < ri)
+    else {
         if history.count != 0 {
             *history = WallHistory::default();
         }
-        return EntryResult::default();
+        return out;
     };
-    let p = table.get(store.material[i], walls.material[w]);
-    let cn = 2.0 * p.gamma * (p.kn / store.inv_mass[i]).sqrt();
-    let law = TangentialLaw {
-        kt: p.kt,
-        ct: p.ct_over_cn * cn,
-        mu: p.mu,
+    let hit = WallHit {
+        point: sp.point,
+        normal: sp.normal,
+        overlap: ri - sp.distance,
     };
-    let body = walls.velocity[w];
-    let n = sp.normal;
-    let overlap = ri - sp.distance;
     let mut spring = match history.count {
         0 => Vec3::ZERO,
         1 => history.spring[0],
-        _ => history.take_nearest(n, &mut [false; MAX_WALL_CONTACTS]),
+        _ => history.take_nearest(hit.normal, &mut [false; MAX_WALL_CONTACTS]),
     };
-    let v = contact_velocity(
-        store.vel[i],
-        body.at(sp.point),
-        store.omega[i],
-        Vec3::ZERO,
-        ri,
-        0.0,
-        n,
+    let law = wall_law(store, i, w, walls, table);
+    add_contact(
+        &mut out,
+        store,
+        i,
+        &hit,
+        &walls.velocity[w],
+        law,
+        &mut spring,
+        opt,
     );
-    let vn = v.dot(n);
-    let vt = v - vn * n;
-    let fn_mag = normal_force_magnitude(p.kn, cn, overlap, vn, opt.clamp_tension);
-    let ft = tangential_force(&mut spring, n, vt, opt.spring_dt, &law, fn_mag);
-    let f = ft - fn_mag * n;
     if history.count > 1 {
         *history = WallHistory::default();
     }
     history.count = 1;
-    history.normal[0] = n;
+    history.normal[0] = hit.normal;
     history.spring[0] = spring;
-    EntryResult {
-        force: f,
-        torque: contact_torque(ri, n, ft),
-        body_torque: (sp.point - body.origin).cross(-f),
-        normal_force: fn_mag.abs(),
-        max_ratio: overlap / ri,
-    }
+    out
 }
 
 /// All contacts of particle `i` with body `w`; updates the entry's history.
@@ -163,15 +201,15 @@ fn entry(
     scratch: &mut WallScratch,
     hits: &mut Vec<WallHit>,
 ) -> EntryResult {
-    let (xi, ri) = (store.pos[i], store.radius[i]);
-    sphere_wall_hits(&walls.geometry[w], xi, ri, 0.0, scratch, hits);
-    let mut out = EntryResult {
-        force: Vec3::ZERO,
-        torque: Vec3::ZERO,
-        body_torque: Vec3::ZERO,
-        normal_force: 0.0,
-        max_ratio: 0.0,
-    };
+    sphere_wall_hits(
+        &walls.geometry[w],
+        store.pos[i],
+        store.radius[i],
+        0.0,
+        scratch,
+        hits,
+    );
+    let mut out = EntryResult::default();
     let old = *history;
     let mut taken = [false; MAX_WALL_CONTACTS];
     let mut new = WallHistory::default();
@@ -179,35 +217,17 @@ fn entry(
         *history = new;
         return out;
     }
-    let p = table.get(store.material[i], walls.material[w]);
-    let cn = 2.0 * p.gamma * (p.kn / store.inv_mass[i]).sqrt();
-    let law = TangentialLaw {
-        kt: p.kt,
-        ct: p.ct_over_cn * cn,
-        mu: p.mu,
-    };
+    let law = wall_law(store, i, w, walls, table);
     let body = walls.velocity[w];
     for hit in hits.iter().filter(|h| h.overlap > 0.0) {
-        let n = hit.normal;
         let mut spring = if old.count == 1 && hits.len() == 1 {
             old.spring[0]
         } else {
-            old.take_nearest(n, &mut taken)
+            old.take_nearest(hit.normal, &mut taken)
         };
-        let vw = body.at(hit.point);
-        let v = contact_velocity(store.vel[i], vw, store.omega[i], Vec3::ZERO, ri, 0.0, n);
-        let vn = v.dot(n);
-        let vt = v - vn * n;
-        let fn_mag = normal_force_magnitude(p.kn, cn, hit.overlap, vn, opt.clamp_tension);
-        let ft = tangential_force(&mut spring, n, vt, opt.spring_dt, &law, fn_mag);
-        let f = ft - fn_mag * n;
-        out.force += f;
-        out.torque += contact_torque(ri, n, ft);
-        out.body_torque += (hit.point - body.origin).cross(-f);
-        out.normal_force += fn_mag.abs();
-        out.max_ratio = out.max_ratio.max(hit.overlap / ri);
+        add_contact(&mut out, store, i, hit, &body, law, &mut spring, opt);
         let c = new.count as usize;
-        new.normal[c] = n;
+        new.normal[c] = hit.normal;
         new.spring[c] = spring;
         new.count += 1;
     }
