@@ -1,7 +1,9 @@
 //! Contact laws (pure functions) and the contact passes that apply them.
 
 pub mod extra;
+pub mod lanes;
 pub mod lsd;
+pub mod pair_pass;
 pub mod pass;
 pub mod rolling;
 pub mod system;

@@ -2,12 +2,11 @@
 //! particle–wall entries, in parallel, writing per-contact results; then the
 //! deterministic gather of those results into per-particle forces and body loads.
 
-use super::lsd::{contact_velocity, normal_force_magnitude, tangential_force, TangentialLaw};
+pub use super::pair_pass::pair_pass;
 pub use super::wall_pass::wall_pass;
-use crate::material::PairTable;
-use crate::neighbour::list::{PairList, PairResult};
+use crate::neighbour::list::PairList;
 use crate::neighbour::walls::WallList;
-use crate::store::{DisjointSlice, ParticleStore};
+use crate::store::ParticleStore;
 use crate::walls::{BodyLoad, WallStore};
 use crate::Vec3;
 use rayon::prelude::*;
@@ -19,95 +18,6 @@ pub struct LsdOptions {
     pub spring_dt: f64,
     /// Clamp the damped normal force at zero.
     pub clamp_tension: bool,
-}
-
-/// Rows per parallel task: fixed, so results do not depend on the number of threads.
-const ROWS_PER_TASK: usize = 128;
-
-/// The LSD pass over all candidate pairs. Returns the largest overlap over the smaller
-/// diameter of its pair, 2 min(Ri, Rj).
-pub fn pair_pass(
-    store: &ParticleStore,
-    list: &mut PairList,
-    table: &PairTable,
-    opt: LsdOptions,
-) -> f64 {
-    let rows = list.rows();
-    if rows == 0 {
-        return 0.0;
-    }
-    let row_start = &list.row_start;
-    let partner = &list.partner;
-    let spring = DisjointSlice::new(&mut list.spring);
-    let touching = DisjointSlice::new(&mut list.touching);
-    let damping = &list.damping;
-    let result = DisjointSlice::new(&mut list.result);
-    let tasks = rows.div_ceil(ROWS_PER_TASK);
-    (0..tasks)
-        .into_par_iter()
-        .map(|t| {
-            let mut max_ratio = 0.0f64;
-            let r0 = t * ROWS_PER_TASK;
-            let r1 = (r0 + ROWS_PER_TASK).min(rows);
-            for i in r0..r1 {
-                let (xi, vi, wi, ri) =
-                    (store.pos[i], store.vel[i], store.omega[i], store.radius[i]);
-                let mat_i = store.material[i];
-                for k in row_start[i] as usize..row_start[i + 1] as usize {
-                    let j = partner[k] as usize;
-                    let rj = store.radius[j];
-                    let d = store.pos[j] - xi;
-                    let rsum = ri + rj;
-                    let dist2 = d.length_squared();
-                    // SAFETY: pair k belongs to row i, which only this task visits.
-                    unsafe {
-                        if dist2 >= rsum * rsum {
-                            if *touching.get_mut(k) {
-                                touching.write(k, false);
-                                spring.write(k, Vec3::ZERO);
-                            }
-                            // zeros keep the gather branch-free
-                            result.write(k, PairResult::default());
-                            continue;
-                        }
-                        let dist = dist2.sqrt();
-                        let n = if dist > 1e-12 * rsum {
-                            d * (1.0 / dist)
-                        } else {
-                            Vec3::Z
-                        };
-                        let overlap = rsum - dist;
-                        // overlap over the smaller diameter, as the guards are documented
-                        max_ratio = max_ratio.max(overlap / (2.0 * ri.min(rj)));
-                        let p = table.get(mat_i, store.material[j]);
-                        let cn = damping[k];
-                        let v = contact_velocity(vi, store.vel[j], wi, store.omega[j], ri, rj, n);
-                        let vn = v.dot(n);
-                        let vt = v - vn * n;
-                        let fn_mag =
-                            normal_force_magnitude(p.kn, cn, overlap, vn, opt.clamp_tension);
-                        let law = TangentialLaw {
-                            kt: p.kt,
-                            ct: p.ct_over_cn * cn,
-                            mu: p.mu,
-                        };
-                        let s = spring.get_mut(k);
-                        let ft = tangential_force(s, n, vt, opt.spring_dt, &law, fn_mag);
-                        touching.write(k, true);
-                        result.write(
-                            k,
-                            PairResult {
-                                force: ft - fn_mag * n,
-                                moment: n.cross(ft),
-                                normal_force: fn_mag.abs(),
-                            },
-                        );
-                    }
-                }
-            }
-            max_ratio
-        })
-        .reduce(|| 0.0, f64::max)
 }
 
 /// Sums the per-contact results (zero for pairs not touching) into `store.force`,

@@ -1,0 +1,185 @@
+//! The LSD pass over all candidate pairs, in two phases per task of rows: a scalar,
+//! branch-free sweep that tests every candidate for contact, resets what separated and
+//! queues what touches; then the contact law on the queue four pairs at a time
+//! ([`super::lanes`]). The results equal the scalar law's bit for bit.
+
+use super::lanes::{lsd_pair_lanes, PairLanes, V3x4, LANES};
+use super::pass::LsdOptions;
+use crate::material::PairTable;
+use crate::neighbour::list::{PairList, PairResult};
+use crate::store::{DisjointSlice, ParticleStore};
+use crate::Vec3;
+use rayon::prelude::*;
+use wide::f64x4;
+
+/// Rows per parallel task: fixed, so results do not depend on the number of threads.
+const ROWS_PER_TASK: usize = 128;
+
+/// Touching pairs queued before the lane pass runs on them.
+const QUEUE: usize = 64;
+
+/// The LSD pass over all candidate pairs. Returns the largest overlap over the smaller
+/// diameter of its pair, 2 min(Ri, Rj).
+pub fn pair_pass(
+    store: &ParticleStore,
+    list: &mut PairList,
+    table: &PairTable,
+    opt: LsdOptions,
+) -> f64 {
+    let rows = list.rows();
+    if rows == 0 {
+        return 0.0;
+    }
+    let row_start = &list.row_start;
+    let ctx = LaneContext {
+        store,
+        table,
+        partner: &list.partner,
+        damping: &list.damping,
+        spring: DisjointSlice::new(&mut list.spring),
+        result: DisjointSlice::new(&mut list.result),
+        opt,
+    };
+    // The result of a pair that is apart is zero and stays so until it touches, unless
+    // the cohesion pass (which pulls pairs apart by up to the cohesive zone) wrote it.
+    let clear_separated = !list.cohesion.is_empty();
+    let touching = DisjointSlice::new(&mut list.touching);
+    let tasks = rows.div_ceil(ROWS_PER_TASK);
+    (0..tasks)
+        .into_par_iter()
+        .map(|t| {
+            let mut max_ratio = 0.0f64;
+            let mut queue = [(0u32, 0u32); QUEUE];
+            let mut queued = 0usize;
+            let r0 = t * ROWS_PER_TASK;
+            let r1 = (r0 + ROWS_PER_TASK).min(rows);
+            for i in r0..r1 {
+                let (xi, ri) = (store.pos[i], store.radius[i]);
+                for k in row_start[i] as usize..row_start[i + 1] as usize {
+                    let j = ctx.partner[k] as usize;
+                    let d = store.pos[j] - xi;
+                    let rsum = ri + store.radius[j];
+                    let touches = !(d.length_squared() >= rsum * rsum);
+                    // SAFETY: pair k belongs to row i, which only this task visits.
+                    unsafe {
+                        let was = touching.get_mut(k);
+                        // rare without cohesion: contacts seldom open or close
+                        if touches != *was || (clear_separated && !touches) {
+                            *was = touches;
+                            if !touches {
+                                // zeros keep the gather branch-free
+                                ctx.spring.write(k, Vec3::ZERO);
+                                ctx.result.write(k, PairResult::default());
+                            }
+                        }
+                    }
+                    queue[queued] = (k as u32, i as u32);
+                    queued += usize::from(touches);
+                    if queued == QUEUE {
+                        // SAFETY: the queued pairs are rows of this task.
+                        max_ratio = max_ratio.max(unsafe { ctx.run(&queue) });
+                        queued = 0;
+                    }
+                }
+            }
+            // SAFETY: as above.
+            max_ratio.max(unsafe { ctx.run(&queue[..queued]) })
+        })
+        .reduce(|| 0.0, f64::max)
+}
+
+/// What the lane pass reads and writes.
+struct LaneContext<'a> {
+    store: &'a ParticleStore,
+    table: &'a PairTable,
+    partner: &'a [u32],
+    damping: &'a [f64],
+    spring: DisjointSlice<'a, Vec3>,
+    result: DisjointSlice<'a, PairResult>,
+    opt: LsdOptions,
+}
+
+impl LaneContext<'_> {
+    /// Runs the contact law on the queued `(pair, row)` entries; returns their largest
+    /// overlap ratio.
+    ///
+    /// # Safety
+    /// The pairs must belong to rows that only the calling task visits.
+    unsafe fn run(&self, queue: &[(u32, u32)]) -> f64 {
+        let mut max_ratio = 0.0f64;
+        for group in queue.chunks(LANES) {
+            // a short last group repeats its first entry in the spare lanes
+            let entry = |l: usize| group.get(l).copied().unwrap_or(group[0]);
+            let lanes: [(usize, usize); LANES] = std::array::from_fn(|l| {
+                let (k, i) = entry(l);
+                (k as usize, i as usize)
+            });
+            let out = lsd_pair_lanes(
+                &self.gather(&lanes),
+                self.opt.spring_dt,
+                self.opt.clamp_tension,
+            );
+            let (force, moment, spring) = (
+                out.force.to_vecs(),
+                out.moment.to_vecs(),
+                out.spring.to_vecs(),
+            );
+            let normal_force = out.normal_force.to_array();
+            max_ratio = max_ratio.max(out.overlap_ratio.reduce_max());
+            for (l, &(k, _)) in lanes.iter().enumerate().take(group.len()) {
+                // SAFETY: the caller's contract (pair k is in one of the task's rows).
+                unsafe {
+                    self.spring.write(k, spring[l]);
+                    self.result.write(
+                        k,
+                        PairResult {
+                            force: force[l],
+                            moment: moment[l],
+                            normal_force: normal_force[l],
+                        },
+                    );
+                }
+            }
+        }
+        max_ratio
+    }
+
+    /// Packs the inputs of four `(pair, row)` entries.
+    ///
+    /// # Safety
+    /// As [`LaneContext::run`]: the springs read belong to the task's rows.
+    unsafe fn gather(&self, lanes: &[(usize, usize); LANES]) -> PairLanes {
+        let s = self.store;
+        let js: [usize; LANES] = std::array::from_fn(|l| self.partner[lanes[l].0] as usize);
+        let params: [_; LANES] =
+            std::array::from_fn(|l| self.table.get(s.material[lanes[l].1], s.material[js[l]]));
+        PairLanes {
+            d: vec4(|l| s.pos[js[l]] - s.pos[lanes[l].1]),
+            vi: vec4(|l| s.vel[lanes[l].1]),
+            vj: vec4(|l| s.vel[js[l]]),
+            wi: vec4(|l| s.omega[lanes[l].1]),
+            wj: vec4(|l| s.omega[js[l]]),
+            ri: num4(|l| s.radius[lanes[l].1]),
+            rj: num4(|l| s.radius[js[l]]),
+            kn: num4(|l| params[l].kn),
+            cn: num4(|l| self.damping[lanes[l].0]),
+            kt: num4(|l| params[l].kt),
+            ct_over_cn: num4(|l| params[l].ct_over_cn),
+            mu: num4(|l| params[l].mu),
+            // SAFETY: the caller's contract.
+            spring: vec4(|l| unsafe { *self.spring.get_mut(lanes[l].0) }),
+        }
+    }
+}
+
+/// Four vectors, lane `l` from `f(l)`.
+#[inline(always)]
+fn vec4(f: impl Fn(usize) -> Vec3) -> V3x4 {
+    V3x4::from_vecs(std::array::from_fn(f))
+}
+
+/// Four numbers, lane `l` from `f(l)`.
+#[inline(always)]
+fn num4(f: impl Fn(usize) -> f64) -> f64x4 {
+    f64x4::from_array(std::array::from_fn(f))
+}
