@@ -360,6 +360,7 @@ pub fn restore(world: &mut World, file: &RestartFile, keep_dt: Option<f64>) -> R
         x.0 = by_id[&p.id];
         store.pos[s.0 as usize] = x.0;
     }
+    store.sync_spheres();
     world.insert_resource(store);
     world.insert_resource(lists);
     Ok(())

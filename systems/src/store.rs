@@ -3,6 +3,7 @@
 
 use crate::Vec3;
 use bevy_ecs::prelude::*;
+use wide::f64x4;
 
 /// Struct-of-arrays copy of every particle, in slot order.
 #[derive(Resource, Default, Debug, Clone)]
@@ -36,6 +37,10 @@ pub struct ParticleStore {
     pub normal_force: Vec<f64>,
     /// Position at the last neighbour-list build, m.
     pub pos_at_build: Vec<Vec3>,
+    /// Centre and radius of each slot as one vector `[x, y, z, R]`, m, kept equal to
+    /// `pos` and `radius` (see [`ParticleStore::sync_spheres`]): the pair pass's contact
+    /// test reads a candidate with one load.
+    pub sphere: Vec<f64x4>,
 }
 
 impl ParticleStore {
@@ -47,6 +52,23 @@ impl ParticleStore {
     /// Whether there are no particles.
     pub fn is_empty(&self) -> bool {
         self.pos.is_empty()
+    }
+
+    /// `[x, y, z, R]` of a centre and radius.
+    #[inline]
+    pub fn pack_sphere(x: Vec3, r: f64) -> f64x4 {
+        f64x4::from_array([x.x, x.y, x.z, r])
+    }
+
+    /// Rewrites [`ParticleStore::sphere`] from `pos` and `radius` (after anything but
+    /// the refresh pass changed positions).
+    pub fn sync_spheres(&mut self) {
+        self.sphere = self
+            .pos
+            .iter()
+            .zip(&self.radius)
+            .map(|(&x, &r)| Self::pack_sphere(x, r))
+            .collect();
     }
 
     /// Largest radius (0 when empty).

@@ -26,6 +26,8 @@ pub fn cohesion_pass(
     walls: &WallStore,
     table: &PairTable,
 ) {
+    // the pulls change the pair results after the pair pass summed the rows
+    pairs.row_sum.clear();
     if pairs.cohesion.len() != pairs.len() {
         pairs.cohesion = vec![0.0; pairs.len()];
     }

@@ -31,6 +31,12 @@ pub fn pair_pass(
         return 0.0;
     }
     let row_start = &list.row_start;
+    assert_eq!(
+        store.sphere.len(),
+        rows,
+        "ParticleStore::sphere is out of date (call sync_spheres after moving particles)"
+    );
+    let sphere = &store.sphere;
     let ctx = LaneContext {
         store,
         table,
@@ -44,6 +50,12 @@ pub fn pair_pass(
     // the cohesion pass (which pulls pairs apart by up to the cohesive zone) wrote it.
     let clear_separated = !list.cohesion.is_empty();
     let touching = DisjointSlice::new(&mut list.touching);
+    if opt.row_sums {
+        list.row_sum.resize(rows, PairResult::default());
+    } else {
+        list.row_sum.clear();
+    }
+    let row_sum = DisjointSlice::new(&mut list.row_sum);
     let tasks = rows.div_ceil(ROWS_PER_TASK);
     (0..tasks)
         .into_par_iter()
@@ -53,18 +65,26 @@ pub fn pair_pass(
             let mut queued = 0usize;
             let r0 = t * ROWS_PER_TASK;
             let r1 = (r0 + ROWS_PER_TASK).min(rows);
+            let mut sums = [PairResult::default(); ROWS_PER_TASK];
+            let mut sums = opt.row_sums.then_some(RowSums {
+                first: r0,
+                sum: &mut sums[..r1 - r0],
+            });
             for i in r0..r1 {
-                let (xi, ri) = (store.pos[i], store.radius[i]);
+                let [x, y, z, r] = sphere[i].to_array();
+                // [x, y, z, −R]: one subtraction gives d = xj − xi and Ri + Rj
+                let centre_minus_radius = f64x4::from_array([x, y, z, -r]);
                 for k in row_start[i] as usize..row_start[i + 1] as usize {
                     let j = ctx.partner[k] as usize;
-                    let d = store.pos[j] - xi;
-                    let rsum = ri + store.radius[j];
-                    let touches = !(d.length_squared() >= rsum * rsum);
+                    let [dx, dy, dz, rsum] = (sphere[j] - centre_minus_radius).to_array();
+                    let touches = !(dx * dx + dy * dy + dz * dz >= rsum * rsum);
                     // SAFETY: pair k belongs to row i, which only this task visits.
                     unsafe {
                         let was = touching.get_mut(k);
-                        // rare without cohesion: contacts seldom open or close
-                        if touches != *was || (clear_separated && !touches) {
+                        // rare without cohesion: contacts seldom open or close. Bitwise,
+                        // not short-circuit: a branch on `touches` alone would be
+                        // mispredicted for half the candidates.
+                        if (touches ^ *was) | (clear_separated & !touches) {
                             *was = touches;
                             if !touches {
                                 // zeros keep the gather branch-free
@@ -77,15 +97,28 @@ pub fn pair_pass(
                     queued += usize::from(touches);
                     if queued == QUEUE {
                         // SAFETY: the queued pairs are rows of this task.
-                        max_ratio = max_ratio.max(unsafe { ctx.run(&queue) });
+                        max_ratio = max_ratio.max(unsafe { ctx.run(&queue, sums.as_mut()) });
                         queued = 0;
                     }
                 }
             }
             // SAFETY: as above.
-            max_ratio.max(unsafe { ctx.run(&queue[..queued]) })
+            max_ratio = max_ratio.max(unsafe { ctx.run(&queue[..queued], sums.as_mut()) });
+            if let Some(sums) = sums {
+                for (i, s) in (r0..r1).zip(sums.sum.iter()) {
+                    // SAFETY: row i is this task's.
+                    unsafe { row_sum.write(i, *s) };
+                }
+            }
+            max_ratio
         })
         .reduce(|| 0.0, f64::max)
+}
+
+/// Running sums of a task's rows (indexed from its first row).
+struct RowSums<'a> {
+    first: usize,
+    sum: &'a mut [PairResult],
 }
 
 /// What the lane pass reads and writes.
@@ -100,12 +133,12 @@ struct LaneContext<'a> {
 }
 
 impl LaneContext<'_> {
-    /// Runs the contact law on the queued `(pair, row)` entries; returns their largest
-    /// overlap ratio.
+    /// Runs the contact law on the queued `(pair, row)` entries, adding each result to
+    /// its row's sum in queue (pair) order; returns their largest overlap ratio.
     ///
     /// # Safety
     /// The pairs must belong to rows that only the calling task visits.
-    unsafe fn run(&self, queue: &[(u32, u32)]) -> f64 {
+    unsafe fn run(&self, queue: &[(u32, u32)], mut sums: Option<&mut RowSums>) -> f64 {
         let mut max_ratio = 0.0f64;
         for group in queue.chunks(LANES) {
             // a short last group repeats its first entry in the spare lanes
@@ -126,18 +159,22 @@ impl LaneContext<'_> {
             );
             let normal_force = out.normal_force.to_array();
             max_ratio = max_ratio.max(out.overlap_ratio.reduce_max());
-            for (l, &(k, _)) in lanes.iter().enumerate().take(group.len()) {
+            for (l, &(k, i)) in lanes.iter().enumerate().take(group.len()) {
+                let r = PairResult {
+                    force: force[l],
+                    moment: moment[l],
+                    normal_force: normal_force[l],
+                };
+                if let Some(s) = sums.as_deref_mut() {
+                    let acc = &mut s.sum[i - s.first];
+                    acc.force += r.force;
+                    acc.moment += r.moment;
+                    acc.normal_force += r.normal_force;
+                }
                 // SAFETY: the caller's contract (pair k is in one of the task's rows).
                 unsafe {
                     self.spring.write(k, spring[l]);
-                    self.result.write(
-                        k,
-                        PairResult {
-                            force: force[l],
-                            moment: moment[l],
-                            normal_force: normal_force[l],
-                        },
-                    );
+                    self.result.write(k, r);
                 }
             }
         }
@@ -153,14 +190,20 @@ impl LaneContext<'_> {
         let js: [usize; LANES] = std::array::from_fn(|l| self.partner[lanes[l].0] as usize);
         let params: [_; LANES] =
             std::array::from_fn(|l| self.table.get(s.material[lanes[l].1], s.material[js[l]]));
+        let [xi, yi, zi, ri] = f64x4::transpose(std::array::from_fn(|l| s.sphere[lanes[l].1]));
+        let [xj, yj, zj, rj] = f64x4::transpose(std::array::from_fn(|l| s.sphere[js[l]]));
         PairLanes {
-            d: vec4(|l| s.pos[js[l]] - s.pos[lanes[l].1]),
+            d: V3x4 {
+                x: xj - xi,
+                y: yj - yi,
+                z: zj - zi,
+            },
             vi: vec4(|l| s.vel[lanes[l].1]),
             vj: vec4(|l| s.vel[js[l]]),
             wi: vec4(|l| s.omega[lanes[l].1]),
             wj: vec4(|l| s.omega[js[l]]),
-            ri: num4(|l| s.radius[lanes[l].1]),
-            rj: num4(|l| s.radius[js[l]]),
+            ri,
+            rj,
             kn: num4(|l| params[l].kn),
             cn: num4(|l| self.damping[lanes[l].0]),
             kt: num4(|l| params[l].kt),

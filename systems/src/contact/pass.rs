@@ -18,6 +18,9 @@ pub struct LsdOptions {
     pub spring_dt: f64,
     /// Clamp the damped normal force at zero.
     pub clamp_tension: bool,
+    /// Sum each row's pair results in the pair pass ([`PairList::row_sum`]); only when
+    /// no later pass (cohesion) changes the results.
+    pub row_sums: bool,
 }
 
 /// Sums the per-contact results (zero for pairs not touching) into `store.force`,
@@ -43,6 +46,7 @@ pub fn gather(store: &mut ParticleStore, pairs: &PairList, walls: &WallList) {
         ..
     } = store;
     let radius = &*radius;
+    let row_sums = (pairs.row_sum.len() == n).then_some(&pairs.row_sum);
     let sum_couple = |i: usize| {
         let mut cs = Vec3::ZERO;
         if has_pairs {
@@ -68,10 +72,14 @@ pub fn gather(store: &mut ParticleStore, pairs: &PairList, walls: &WallList) {
             let (mut fs, mut ts, mut ns) = (Vec3::ZERO, Vec3::ZERO, 0.0);
             if has_pairs {
                 let mut moments = Vec3::ZERO;
-                for r in &pairs.result[pairs.row(i)] {
-                    fs += r.force;
-                    moments += r.moment;
-                    ns += r.normal_force;
+                if let Some(r) = row_sums.map(|sums| &sums[i]) {
+                    (fs, moments, ns) = (r.force, r.moment, r.normal_force);
+                } else {
+                    for r in &pairs.result[pairs.row(i)] {
+                        fs += r.force;
+                        moments += r.moment;
+                        ns += r.normal_force;
+                    }
                 }
                 let col = pairs.col_start[i] as usize..pairs.col_start[i + 1] as usize;
                 for &k in &pairs.col_pair[col] {

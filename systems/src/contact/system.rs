@@ -24,10 +24,14 @@ pub fn lsd_contacts(
     let opt = LsdOptions {
         spring_dt: if priming.0 { 0.0 } else { time.dt },
         clamp_tension: physics.clamp_normal_tension,
+        row_sums: !physics.cohesion,
     };
     let lists = &mut *lists;
-    let a = pair_pass(&store, &mut lists.pairs, &table, opt);
-    let b = wall_pass(&store, &mut lists.walls, &walls, &table, opt);
+    // one parallel region for both passes: the second worker is woken once per step
+    let (a, b) = rayon::join(
+        || pair_pass(&store, &mut lists.pairs, &table, opt),
+        || wall_pass(&store, &mut lists.walls, &walls, &table, opt),
+    );
     counters.step_max_overlap_ratio = a.max(0.5 * b);
     counters.max_overlap_ratio = counters
         .max_overlap_ratio

@@ -39,6 +39,10 @@ pub struct PairList {
     /// Force, moment and normal force of the step, one cache line per pair (the gather
     /// reads each pair once from its row and once from its partner's column).
     pub result: Vec<PairResult>,
+    /// Per particle, the sum of its row's results in pair order (force, moment, normal
+    /// force), written by the pair pass when no later pass changes the results (empty
+    /// otherwise): the gather then reads one record instead of the row.
+    pub row_sum: Vec<PairResult>,
     /// Pure couples on i (j gets the opposite), N·m, e.g. rolling resistance. Empty
     /// unless a plugin that produces couples allocates it (see [`PairList::enable_couples`]).
     pub couple: Vec<Vec3>,
@@ -114,6 +118,7 @@ impl PairList {
             touching: vec![false; m],
             damping: vec![0.0; m],
             result: vec![PairResult::default(); m],
+            row_sum: Vec::new(),
             couple: Vec::new(),
             cohesion: Vec::new(),
             col_start: Vec::new(),

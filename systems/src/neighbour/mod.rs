@@ -4,6 +4,7 @@
 
 pub mod grid;
 pub mod list;
+pub mod refresh;
 pub mod walls;
 
 use serde::{Deserialize, Serialize};

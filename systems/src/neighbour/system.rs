@@ -113,7 +113,8 @@ pub type ParticleStateQuery<'w, 's> = Query<
 /// without the gravity plugin's [`Gravity`](crate::resources::Gravity) resource) and its
 /// torque at zero, checks that positions and velocities are finite (a non-finite value
 /// halts the run with the particle id and step) and lists the particles outside the
-/// domain for the domain plugin: one pass over the particles instead of four.
+/// domain for the domain plugin: one parallel pass over the particles instead of four
+/// (see [`super::refresh`]).
 #[allow(clippy::too_many_arguments)]
 pub fn refresh_store_and_lists(
     mut particles: ParticleStateQuery,
@@ -131,46 +132,33 @@ pub fn refresh_store_and_lists(
     physics: Res<crate::resources::PhysicsSettings>,
 ) {
     let g = gravity.map(|g| g.0).unwrap_or(Vec3::ZERO);
-    escaped.0.clear();
     // The store is reused only if it still describes exactly the ECS particles.
-    let mut consistent = !lists.dirty && particles.iter().len() == store.len();
-    let mut max_disp2 = 0.0f64;
-    let mut bad: Option<u64> = None;
-    let mut all_finite = true;
-    for (e, p, slot, x, v, w, _, m, _, mut f, mut t) in &mut particles {
-        f.0 = m.mass * g;
-        t.0 = Vec3::ZERO;
-        if !domain.contains(x.0) {
-            escaped.0.push(e);
+    let copy = !lists.dirty && particles.iter().len() == store.len();
+    let found = super::refresh::refresh_pass(&mut particles, &mut store, g, &domain, copy);
+    escaped.0.clear();
+    if found.outside {
+        for (e, _, _, x, ..) in &particles {
+            if !domain.contains(x.0) {
+                escaped.0.push(e);
+            }
         }
-        all_finite &= x.0.is_finite() & v.0.is_finite();
-        if !all_finite && bad.is_none() {
-            bad = Some(p.id);
-        }
-        if !consistent {
-            continue;
-        }
-        let s = slot.0 as usize;
-        if s >= store.len() || store.entity[s] != e {
-            consistent = false;
-            continue;
-        }
-        store.pos[s] = x.0;
-        store.vel[s] = v.0;
-        store.omega[s] = w.0;
-        max_disp2 = max_disp2.max((x.0 - store.pos_at_build[s]).length_squared());
     }
-    if let Some(id) = bad {
+    if found.non_finite {
+        let bad = particles
+            .iter()
+            .find(|(_, _, _, x, v, ..)| !(x.0.is_finite() && v.0.is_finite()))
+            .map(|(_, p, ..)| p.id);
         if halt.0.is_none() {
             halt.0 = Some(format!(
-                "particle {id} has a non-finite position or velocity at step {} (t = {:.6e} s); \
+                "particle {} has a non-finite position or velocity at step {} (t = {:.6e} s); \
                  the time step is probably too large for the stiffness: check dt/t_col with `powdersim check`",
-                time.step, time.t
+                bad.unwrap_or(u64::MAX), time.step, time.t
             ));
         }
         return;
     }
-    let max_disp = max_disp2.sqrt();
+    let consistent = found.consistent;
+    let max_disp = found.max_disp2.sqrt();
     if consistent {
         lists.steps_since_build += 1;
         let due = match settings.rule {
@@ -271,6 +259,7 @@ pub fn rebuild(
         couple: Vec::new(),
         normal_force: vec![0.0; n],
         pos_at_build: Vec::with_capacity(n),
+        sphere: Vec::new(),
     };
     let mut reach = Vec::with_capacity(n);
     for &p in &perm {
@@ -288,6 +277,7 @@ pub fn rebuild(
         reach.push(reach_unsorted[p as usize]);
         old_slot.push(if r.old < old_len { r.old } else { NO_SLOT });
     }
+    store.sync_spheres();
     for (new, &p) in perm.iter().enumerate() {
         if let Ok((_, _, mut slot, ..)) = particles.get_mut(rows[p as usize].entity) {
             slot.0 = new as u32;
