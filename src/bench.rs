@@ -260,7 +260,7 @@ pub fn bench(opts: &BenchOptions, progress: bool) -> anyhow::Result<BenchResult>
         .neighbour_builds;
     let start = Instant::now();
     let mut steps = 0u64;
-    loop {
+    crate::workers::with_workers_polling(|| loop {
         for _ in 0..100 {
             sim.step();
         }
@@ -268,7 +268,7 @@ pub fn bench(opts: &BenchOptions, progress: bool) -> anyhow::Result<BenchResult>
         if start.elapsed().as_secs_f64() >= opts.seconds {
             break;
         }
-    }
+    });
     let wall = start.elapsed().as_secs_f64();
     let builds = sim
         .world()

@@ -22,6 +22,7 @@ pub mod run;
 pub mod scenario;
 pub mod study;
 pub mod sweep;
+pub mod workers;
 
 pub use powdersim_plugins as plugins;
 pub use powdersim_systems as systems;

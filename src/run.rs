@@ -193,23 +193,25 @@ impl Simulation {
         let mut step = 0u64;
         let mut ended_by = "max_time".to_string();
         let mut ke = f64::INFINITY;
-        while step < max_steps {
-            self.step();
-            step += 1;
-            if opts.interrupt.load(Ordering::Relaxed) || self.halted().is_some() {
-                ended_by = "interrupted".into();
-                break;
-            }
-            if step.is_multiple_of(check_every) {
-                ke = self.mean_kinetic_energy();
-                bar.set_position(step);
-                bar.set_message(format!("mean KE {ke:.2e} J"));
-                if step >= min_steps && ke < spec.mean_kinetic_energy {
-                    ended_by = "kinetic_energy".into();
+        crate::workers::with_workers_polling(|| {
+            while step < max_steps {
+                self.step();
+                step += 1;
+                if opts.interrupt.load(Ordering::Relaxed) || self.halted().is_some() {
+                    ended_by = "interrupted".into();
                     break;
                 }
+                if step.is_multiple_of(check_every) {
+                    ke = self.mean_kinetic_energy();
+                    bar.set_position(step);
+                    bar.set_message(format!("mean KE {ke:.2e} J"));
+                    if step >= min_steps && ke < spec.mean_kinetic_energy {
+                        ended_by = "kinetic_energy".into();
+                        break;
+                    }
+                }
             }
-        }
+        });
         bar.finish_and_clear();
         (
             ended_by,
@@ -386,42 +388,46 @@ pub fn run(loaded: LoadedScenario, opts: &RunOptions) -> anyhow::Result<Summary>
     }
     let mut particle_steps = 0f64;
     let mut n_now = particles_initial;
-    while steps < steps_total {
-        sim.step();
-        steps += 1;
-        particle_steps += n_now as f64;
-        if splits
-            .front()
-            .is_some_and(|&(t, _)| sim.world().resource::<SimTime>().t >= t)
-        {
-            let (_, h) = splits.pop_front().unwrap_or_default();
-            sim.split(h);
-            (bed_mass, bed_height) = (sim.particle_mass(), sim.bed_top());
-            n_now = sim.particle_count();
+    // the other workers poll for the step's parallel loops instead of sleeping
+    crate::workers::with_workers_polling(|| -> anyhow::Result<()> {
+        while steps < steps_total {
+            sim.step();
+            steps += 1;
+            particle_steps += n_now as f64;
+            if splits
+                .front()
+                .is_some_and(|&(t, _)| sim.world().resource::<SimTime>().t >= t)
+            {
+                let (_, h) = splits.pop_front().unwrap_or_default();
+                sim.split(h);
+                (bed_mass, bed_height) = (sim.particle_mass(), sim.bed_top());
+                n_now = sim.particle_count();
+            }
+            if steps.is_multiple_of(256) {
+                n_now = sim.particle_count();
+                bar.set_position(steps);
+                let t = sim.world().resource::<SimTime>().t;
+                bar.set_message(format!("t = {t:.4} s, {n_now} particles"));
+                log_file.drain(sim.world())?;
+            }
+            if let Some(msg) = sim.halted().or_else(|| guards.after_step(&mut sim, steps)) {
+                status = format!("failed: {msg}");
+                break;
+            }
+            if opts.interrupt.load(Ordering::Relaxed) {
+                status = "interrupted".into();
+                break;
+            }
+            if restart_every.is_some_and(|k| steps.is_multiple_of(k)) {
+                sim.write_restart(&restart_path)?;
+            }
+            if let Err(e) = outputs.after_step(sim.world(), steps) {
+                (status, output_failed) = (output_failure(&e), true);
+                break;
+            }
         }
-        if steps.is_multiple_of(256) {
-            n_now = sim.particle_count();
-            bar.set_position(steps);
-            let t = sim.world().resource::<SimTime>().t;
-            bar.set_message(format!("t = {t:.4} s, {n_now} particles"));
-            log_file.drain(sim.world())?;
-        }
-        if let Some(msg) = sim.halted().or_else(|| guards.after_step(&mut sim, steps)) {
-            status = format!("failed: {msg}");
-            break;
-        }
-        if opts.interrupt.load(Ordering::Relaxed) {
-            status = "interrupted".into();
-            break;
-        }
-        if restart_every.is_some_and(|k| steps.is_multiple_of(k)) {
-            sim.write_restart(&restart_path)?;
-        }
-        if let Err(e) = outputs.after_step(sim.world(), steps) {
-            (status, output_failed) = (output_failure(&e), true);
-            break;
-        }
-    }
+        Ok(())
+    })?;
     let wall = start.elapsed().as_secs_f64();
     bar.finish_and_clear();
     sim.world()

@@ -77,7 +77,7 @@ pub fn pair_pass(
                 for k in row_start[i] as usize..row_start[i + 1] as usize {
                     let j = ctx.partner[k] as usize;
                     let [dx, dy, dz, rsum] = (sphere[j] - centre_minus_radius).to_array();
-                    let touches = !(dx * dx + dy * dy + dz * dz >= rsum * rsum);
+                    let touches = dx * dx + dy * dy + dz * dz < rsum * rsum;
                     // SAFETY: pair k belongs to row i, which only this task visits.
                     unsafe {
                         let was = touching.get_mut(k);
