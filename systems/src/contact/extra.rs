@@ -130,24 +130,34 @@ pub fn rolling_pass(
     (0..rows.div_ceil(ROWS_PER_TASK))
         .into_par_iter()
         .for_each(|t| {
+            // Separated pairs get a zero couple; touching ones are queued (branch-free)
+            // and get theirs after each row: a branch on `touching` would be mispredicted
+            // for half the candidates, and computing every candidate doubles the work.
+            let mut queue = Vec::with_capacity(64);
             for i in t * ROWS_PER_TASK..((t + 1) * ROWS_PER_TASK).min(rows) {
-                for k in row_start[i] as usize..row_start[i + 1] as usize {
-                    let j = partner[k] as usize;
-                    let c = if touching[k] {
-                        let p = table.get(store.material[i], store.material[j]);
-                        let fc = cohesion.map_or(0.0, |c| c[k]);
-                        let moment = reduced_radius(store.radius[i], store.radius[j])
-                            * (p.mu_r * result[k].normal_force + p.muc_r * fc);
-                        rolling_couple(
-                            moment,
-                            store.omega[i] - store.omega[j],
-                            store.inv_inertia[i] + store.inv_inertia[j],
-                            dt,
-                        )
-                    } else {
-                        Vec3::ZERO
-                    };
+                let row = row_start[i] as usize..row_start[i + 1] as usize;
+                queue.clear();
+                queue.resize(row.len(), 0u32);
+                let mut queued = 0;
+                for k in row {
                     // SAFETY: pair k belongs to row i, which only this task visits.
+                    unsafe { couple.write(k, Vec3::ZERO) };
+                    queue[queued] = k as u32;
+                    queued += usize::from(touching[k]);
+                }
+                for &k in &queue[..queued] {
+                    let (k, j) = (k as usize, partner[k as usize] as usize);
+                    let p = table.get(store.material[i], store.material[j]);
+                    let fc = cohesion.map_or(0.0, |c| c[k]);
+                    let moment = reduced_radius(store.radius[i], store.radius[j])
+                        * (p.mu_r * result[k].normal_force + p.muc_r * fc);
+                    let c = rolling_couple(
+                        moment,
+                        store.omega[i] - store.omega[j],
+                        store.inv_inertia[i] + store.inv_inertia[j],
+                        dt,
+                    );
+                    // SAFETY: as above.
                     unsafe { couple.write(k, c) };
                 }
             }
