@@ -20,6 +20,7 @@ pub mod render;
 pub mod restart_file;
 pub mod run;
 pub mod scenario;
+pub mod simulation;
 pub mod study;
 pub mod sweep;
 pub mod workers;
