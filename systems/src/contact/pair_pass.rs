@@ -37,6 +37,11 @@ pub fn pair_pass(
         "ParticleStore::sphere is out of date (call sync_spheres after moving particles)"
     );
     let sphere = &store.sphere;
+    if opt.row_sums {
+        list.row_sum.resize(rows, PairResult::default());
+    } else {
+        list.row_sum.clear();
+    }
     let ctx = LaneContext {
         store,
         table,
@@ -44,18 +49,13 @@ pub fn pair_pass(
         damping: &list.damping,
         spring: DisjointSlice::new(&mut list.spring),
         result: DisjointSlice::new(&mut list.result),
+        row_sum: opt.row_sums.then(|| DisjointSlice::new(&mut list.row_sum)),
         opt,
     };
     // The result of a pair that is apart is zero and stays so until it touches, unless
     // the cohesion pass (which pulls pairs apart by up to the cohesive zone) wrote it.
     let clear_separated = !list.cohesion.is_empty();
     let touching = DisjointSlice::new(&mut list.touching);
-    if opt.row_sums {
-        list.row_sum.resize(rows, PairResult::default());
-    } else {
-        list.row_sum.clear();
-    }
-    let row_sum = DisjointSlice::new(&mut list.row_sum);
     let tasks = rows.div_ceil(ROWS_PER_TASK);
     (0..tasks)
         .into_par_iter()
@@ -65,12 +65,11 @@ pub fn pair_pass(
             let mut queued = 0usize;
             let r0 = t * ROWS_PER_TASK;
             let r1 = (r0 + ROWS_PER_TASK).min(rows);
-            let mut sums = [PairResult::default(); ROWS_PER_TASK];
-            let mut sums = opt.row_sums.then_some(RowSums {
-                first: r0,
-                sum: &mut sums[..r1 - r0],
-            });
             for i in r0..r1 {
+                if let Some(sums) = &ctx.row_sum {
+                    // SAFETY: row i is this task's.
+                    unsafe { sums.write(i, PairResult::default()) };
+                }
                 let [x, y, z, r] = sphere[i].to_array();
                 // [x, y, z, −R]: one subtraction gives d = xj − xi and Ri + Rj
                 let centre_minus_radius = f64x4::from_array([x, y, z, -r]);
@@ -97,28 +96,15 @@ pub fn pair_pass(
                     queued += usize::from(touches);
                     if queued == QUEUE {
                         // SAFETY: the queued pairs are rows of this task.
-                        max_ratio = max_ratio.max(unsafe { ctx.run(&queue, sums.as_mut()) });
+                        max_ratio = max_ratio.max(unsafe { ctx.run(&queue) });
                         queued = 0;
                     }
                 }
             }
             // SAFETY: as above.
-            max_ratio = max_ratio.max(unsafe { ctx.run(&queue[..queued], sums.as_mut()) });
-            if let Some(sums) = sums {
-                for (i, s) in (r0..r1).zip(sums.sum.iter()) {
-                    // SAFETY: row i is this task's.
-                    unsafe { row_sum.write(i, *s) };
-                }
-            }
-            max_ratio
+            max_ratio.max(unsafe { ctx.run(&queue[..queued]) })
         })
         .reduce(|| 0.0, f64::max)
-}
-
-/// Running sums of a task's rows (indexed from its first row).
-struct RowSums<'a> {
-    first: usize,
-    sum: &'a mut [PairResult],
 }
 
 /// What the lane pass reads and writes.
@@ -129,6 +115,9 @@ struct LaneContext<'a> {
     damping: &'a [f64],
     spring: DisjointSlice<'a, Vec3>,
     result: DisjointSlice<'a, PairResult>,
+    /// Each row's running sum, started at zero at the row and added to in pair order
+    /// (only when the options ask for row sums).
+    row_sum: Option<DisjointSlice<'a, PairResult>>,
     opt: LsdOptions,
 }
 
@@ -138,7 +127,7 @@ impl LaneContext<'_> {
     ///
     /// # Safety
     /// The pairs must belong to rows that only the calling task visits.
-    unsafe fn run(&self, queue: &[(u32, u32)], mut sums: Option<&mut RowSums>) -> f64 {
+    unsafe fn run(&self, queue: &[(u32, u32)]) -> f64 {
         let mut max_ratio = 0.0f64;
         for group in queue.chunks(LANES) {
             // a short last group repeats its first entry in the spare lanes
@@ -165,14 +154,14 @@ impl LaneContext<'_> {
                     moment: moment[l],
                     normal_force: normal_force[l],
                 };
-                if let Some(s) = sums.as_deref_mut() {
-                    let acc = &mut s.sum[i - s.first];
-                    acc.force += r.force;
-                    acc.moment += r.moment;
-                    acc.normal_force += r.normal_force;
-                }
-                // SAFETY: the caller's contract (pair k is in one of the task's rows).
+                // SAFETY: the caller's contract (pair k is in row i, one of the task's).
                 unsafe {
+                    if let Some(sums) = &self.row_sum {
+                        let acc = sums.get_mut(i);
+                        acc.force += r.force;
+                        acc.moment += r.moment;
+                        acc.normal_force += r.normal_force;
+                    }
                     self.spring.write(k, spring[l]);
                     self.result.write(k, r);
                 }

@@ -6,9 +6,11 @@
 //! then resolved by a serial pass in the ECS order, as a serial loop would have.
 
 use super::system::ParticleStateQuery;
+use crate::components::{AngularVelocity, Force, Mass, Position, Slot, Torque, Velocity};
 use crate::resources::Domain;
 use crate::store::{DisjointSlice, ParticleStore};
 use crate::Vec3;
+use bevy_ecs::entity::Entity;
 use rayon::prelude::*;
 use wide::f64x4;
 
@@ -71,11 +73,18 @@ pub fn refresh_pass(
     if sphere.len() != len {
         *sphere = vec![f64x4::ZERO; len];
     }
-    let (entity, pos_at_build, radius) = (&*entity, &*pos_at_build, &*radius);
-    let sphere = DisjointSlice::new(sphere);
-    let pos = DisjointSlice::new(pos);
-    let vel = DisjointSlice::new(vel);
-    let omega = DisjointSlice::new(omega);
+    let one = OneParticle {
+        entity,
+        pos_at_build,
+        radius,
+        pos: DisjointSlice::new(pos),
+        vel: DisjointSlice::new(vel),
+        omega: DisjointSlice::new(omega),
+        sphere: DisjointSlice::new(sphere),
+        copy,
+        gravity,
+        domain,
+    };
     let mut found = RefreshFindings::empty();
     match particles.contiguous_iter_mut() {
         Ok(tables) => {
@@ -86,31 +95,9 @@ pub fn refresh_pass(
                     .with_min_len(MIN_PARTICLES_PER_TASK)
                     .fold(
                         RefreshFindings::empty,
+                        // SAFETY: each item is a distinct entity (see OneParticle::refresh).
                         |acc, (e, slot, x, v, w, m, f, t)| {
-                            f.0 = m.mass * gravity;
-                            t.0 = Vec3::ZERO;
-                            let s = slot.0 as usize;
-                            let mine = copy && s < len && entity[s] == *e;
-                            if mine {
-                                // SAFETY: slot s holds entity e only, so no other item writes s.
-                                unsafe {
-                                    pos.write(s, x.0);
-                                    sphere.write(s, ParticleStore::pack_sphere(x.0, radius[s]));
-                                    vel.write(s, v.0);
-                                    omega.write(s, w.0);
-                                }
-                            }
-                            let disp2 = if mine {
-                                (x.0 - pos_at_build[s]).length_squared()
-                            } else {
-                                0.0
-                            };
-                            acc.merge(RefreshFindings {
-                                max_disp2: disp2,
-                                consistent: mine,
-                                non_finite: !(x.0.is_finite() & v.0.is_finite()),
-                                outside: !domain.contains(x.0),
-                            })
+                            acc.merge(unsafe { one.refresh(*e, slot, x, v, w, m, f, t) })
                         },
                     )
                     .reduce(RefreshFindings::empty, RefreshFindings::merge);
@@ -119,32 +106,70 @@ pub fn refresh_pass(
         }
         Err(_) => {
             for (e, _, slot, x, v, w, _, m, _, mut f, mut t) in particles.iter_mut() {
-                f.0 = m.mass * gravity;
-                t.0 = Vec3::ZERO;
-                let s = slot.0 as usize;
-                let mine = copy && s < len && entity[s] == e;
-                if mine {
-                    // SAFETY: serial loop.
-                    unsafe {
-                        pos.write(s, x.0);
-                        sphere.write(s, ParticleStore::pack_sphere(x.0, radius[s]));
-                        vel.write(s, v.0);
-                        omega.write(s, w.0);
-                    }
-                }
-                found = found.merge(RefreshFindings {
-                    max_disp2: if mine {
-                        (x.0 - pos_at_build[s]).length_squared()
-                    } else {
-                        0.0
-                    },
-                    consistent: mine,
-                    non_finite: !(x.0.is_finite() & v.0.is_finite()),
-                    outside: !domain.contains(x.0),
-                });
+                // SAFETY: serial loop.
+                found = found.merge(unsafe { one.refresh(e, &slot, x, v, w, m, &mut f, &mut t) });
             }
         }
     }
     found.consistent &= copy;
     found
+}
+
+/// What the refresh of one particle reads and writes.
+struct OneParticle<'a> {
+    entity: &'a [Entity],
+    pos_at_build: &'a [Vec3],
+    radius: &'a [f64],
+    pos: DisjointSlice<'a, Vec3>,
+    vel: DisjointSlice<'a, Vec3>,
+    omega: DisjointSlice<'a, Vec3>,
+    sphere: DisjointSlice<'a, f64x4>,
+    copy: bool,
+    gravity: Vec3,
+    domain: &'a Domain,
+}
+
+impl OneParticle<'_> {
+    /// Starts the particle's force at its weight and its torque at zero, copies its
+    /// state into the store where its slot holds it, and reports what it found.
+    ///
+    /// # Safety
+    /// No two concurrent calls may pass the same entity (the store slot written is the
+    /// one whose entity is `e`, so distinct entities write distinct slots).
+    #[allow(clippy::too_many_arguments)]
+    #[inline]
+    unsafe fn refresh(
+        &self,
+        e: Entity,
+        slot: &Slot,
+        x: &Position,
+        v: &Velocity,
+        w: &AngularVelocity,
+        m: &Mass,
+        f: &mut Force,
+        t: &mut Torque,
+    ) -> RefreshFindings {
+        f.0 = m.mass * self.gravity;
+        t.0 = Vec3::ZERO;
+        let s = slot.0 as usize;
+        let mine = self.copy && s < self.entity.len() && self.entity[s] == e;
+        let mut max_disp2 = 0.0;
+        if mine {
+            // SAFETY: slot s holds entity e only (the caller's contract).
+            unsafe {
+                self.pos.write(s, x.0);
+                self.sphere
+                    .write(s, ParticleStore::pack_sphere(x.0, self.radius[s]));
+                self.vel.write(s, v.0);
+                self.omega.write(s, w.0);
+            }
+            max_disp2 = (x.0 - self.pos_at_build[s]).length_squared();
+        }
+        RefreshFindings {
+            max_disp2,
+            consistent: mine,
+            non_finite: !(x.0.is_finite() & v.0.is_finite()),
+            outside: !self.domain.contains(x.0),
+        }
+    }
 }
