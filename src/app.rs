@@ -106,7 +106,13 @@ pub fn build(loaded: &LoadedScenario) -> Result<BuiltApp, ScenarioError> {
         app.add_plugins(CohesionPlugin);
     }
     if s.physics.rolling_resistance {
-        app.add_plugins(RollingResistancePlugin);
+        app.add_plugins(RollingResistancePlugin {
+            settings: powdersim_systems::resources::RollingSettings {
+                model: s.physics.rolling_model,
+                include_twist: s.physics.rolling_include_twist,
+                normal_force: s.physics.rolling_normal_force,
+            },
+        });
     }
     app.add_plugins(IntegratorPlugin {
         integrator: s.physics.integrator,

@@ -179,6 +179,7 @@ pub fn import(
             clamp_normal_tension: false,
             rolling_resistance: c.rolling,
             cohesion: c.cohesion,
+            ..PhysicsSpec::default()
         },
         time: TimeSpec {
             duration: c.duration,

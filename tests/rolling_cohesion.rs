@@ -276,11 +276,15 @@ fn a_spun_cohesive_chain_locks_into_rigid_rotation_with_its_angular_momentum() {
             );
         }
     }
-    // At dt = 3e-6 s (ω_t dt = 0.78) the same chain never locks: the middle sphere
-    // counter-rotates, fed by the integration error (what `check` warns about).
+    // At dt = 3e-6 s (ω_t dt = 0.78) the middle sphere, with two rolling contacts, used to
+    // keep counter-rotating: each contact's couple was capped at what stops its relative
+    // spin alone, so the two together reversed it every step. With the cap shared among
+    // a particle's contacts (contact/rolling_pass.rs) the chain locks here too.
     let spins = cohesive_chain(Integrator::Gfx, 3e-6, w0, 70_000);
     println!("gfx at 3e-6 s: spins {spins:?}");
-    assert!(spins[1].y < 0.0, "{spins:?}");
+    for w in &spins {
+        assert!(((w.y - expect) / expect).abs() < 2e-3, "{spins:?} vs {expect}");
+    }
     // `check` warns about the unstable step and not about the stable ones
     let warns = |integ, dt| {
         let loaded = powdersim::scenario::LoadedScenario {

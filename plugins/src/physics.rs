@@ -190,12 +190,16 @@ impl Plugin for Ft4TesterPlugin {
 /// Rolling resistance (eq. 1.22–1.23) on pair and wall contacts, after the LSD pass and
 /// after cohesion (it uses the cohesive pull for μr,c).
 #[derive(Clone, Debug, Default)]
-pub struct RollingResistancePlugin;
+pub struct RollingResistancePlugin {
+    /// The model and its options.
+    pub settings: powdersim_systems::resources::RollingSettings,
+}
 
 impl Plugin for RollingResistancePlugin {
     fn build(&self, app: &mut App) {
         use powdersim_systems::contact::system::{cohesion_contacts, rolling_resistance};
         crate::register_plugin_name(app, "rolling_resistance");
+        app.insert_resource(self.settings);
         let after_cohesion = app.world().contains_resource::<CohesionEnabled>();
         if after_cohesion {
             app.add_systems(

@@ -4,7 +4,7 @@
 use powdersim_systems::fill::{FillRegion, RadiusDistribution};
 use powdersim_systems::material::{MaterialProps, PairOverride};
 use powdersim_systems::neighbour::RebuildRule;
-use powdersim_systems::resources::Integrator;
+use powdersim_systems::resources::{Integrator, RollingModel, RollingNormalForce};
 use powdersim_systems::walls::analytic::AnalyticShape;
 use powdersim_systems::Vec3;
 use serde::{Deserialize, Serialize};
@@ -153,6 +153,15 @@ pub struct PhysicsSpec {
     pub clamp_normal_tension: bool,
     /// Rolling resistance (GFX "rolling friction enabled"; materials' mu_r, muc_r).
     pub rolling_resistance: bool,
+    /// Rolling-resistance model: `ConstantTorque` (the thesis's, the default) or
+    /// `Epsd((stiffness_factor: 2.25, damping_ratio: 0.3))`.
+    pub rolling_model: RollingModel,
+    /// Whether the relative spin about the contact normal (twist) drives the rolling
+    /// couple too (default false, as LIGGGHTS).
+    pub rolling_include_twist: bool,
+    /// The normal force of the rolling limit μr R* |Fn|: `Total` (default, the thesis's
+    /// |Fn|) or `Elastic` (kn δn, as LIGGGHTS).
+    pub rolling_normal_force: RollingNormalForce,
     /// Linear cohesion (GFX "cohesive forces enabled"; materials' kc_n, sigma_c0/1).
     pub cohesion: bool,
 }
@@ -165,6 +174,9 @@ impl Default for PhysicsSpec {
             integrator: Integrator::Gfx,
             clamp_normal_tension: false,
             rolling_resistance: false,
+            rolling_model: RollingModel::ConstantTorque,
+            rolling_include_twist: false,
+            rolling_normal_force: RollingNormalForce::Total,
             cohesion: false,
         }
     }

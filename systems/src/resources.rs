@@ -87,3 +87,58 @@ pub struct Counters {
     /// Largest overlap / (Ri + Rj) of the last step.
     pub step_max_overlap_ratio: f64,
 }
+
+/// The rolling-resistance model (`physics.rolling_model`).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, Default)]
+pub enum RollingModel {
+    /// Constant-magnitude couple `μr R* |Fn|` against the relative spin (Zhou et al. 1999;
+    /// thesis eq. 1.22–1.23), capped so the couples of a particle never reverse a spin.
+    #[default]
+    ConstantTorque,
+    /// Elastic–plastic spring–dashpot (Ai, Chen, Rotter & Ooi 2011, model C; LIGGGHTS
+    /// `rolling_friction epsd`/`epsd3`): a rolling spring per contact, limited at
+    /// `μr R* |Fn|`, with a viscous damper while the spring is below its limit.
+    Epsd(EpsdParams),
+}
+
+/// Parameters of the EPSD rolling model.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct EpsdParams {
+    /// Prefactor of the rolling stiffness `kr = factor · kn μr² R*²` (2.25 in Ai et al.
+    /// and LIGGGHTS `epsd2`; settable as LIGGGHTS `epsd3`).
+    pub stiffness_factor: f64,
+    /// Viscous damping ratio ηr: `Cr = ηr · 2 sqrt(Ir kr)` (Ai et al. use 0.3).
+    pub damping_ratio: f64,
+}
+
+impl Default for EpsdParams {
+    fn default() -> Self {
+        EpsdParams {
+            stiffness_factor: 2.25,
+            damping_ratio: 0.3,
+        }
+    }
+}
+
+/// Which normal force sets the rolling couple's limit `μr R* |Fn|`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+pub enum RollingNormalForce {
+    /// The whole normal force, spring and dashpot (the thesis's `|Fn|`).
+    #[default]
+    Total,
+    /// The elastic part `kn δn` only (as LIGGGHTS takes it).
+    Elastic,
+}
+
+/// Run-wide settings of the rolling-resistance plugin.
+#[derive(Resource, Clone, Copy, Debug, PartialEq, Default)]
+pub struct RollingSettings {
+    /// The model.
+    pub model: RollingModel,
+    /// Whether the relative spin about the contact normal (twist) drives the couple too
+    /// (LIGGGHTS' default, and this one's, is to exclude it).
+    pub include_twist: bool,
+    /// The normal force of the limit.
+    pub normal_force: RollingNormalForce,
+}

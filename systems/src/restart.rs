@@ -55,6 +55,10 @@ pub struct PairRecord {
     pub b: u64,
     /// Tangential spring, m.
     pub spring: Vec3,
+    /// Rolling spring of the EPSD model (couple on `a`), N·m; zero otherwise (and in
+    /// files written before it existed).
+    #[serde(default)]
+    pub rolling: Vec3,
 }
 
 /// Contact history of one particle with one wall body (up to four contacts).
@@ -68,6 +72,9 @@ pub struct WallContactRecord {
     pub normals: Vec<Vec3>,
     /// Tangential springs, m.
     pub springs: Vec<Vec3>,
+    /// Rolling spring of the EPSD model (couple on the particle), N·m.
+    #[serde(default)]
+    pub rolling: Vec3,
 }
 
 /// The whole restart file.
@@ -149,11 +156,17 @@ impl RestartFile {
                     c.a, c.b, c.spring
                 ));
             }
+            if !c.rolling.is_finite() {
+                return Some(format!(
+                    "pairs[{i}] (particles {} and {}).rolling = {} is not finite",
+                    c.a, c.b, c.rolling
+                ));
+            }
         }
         for (i, c) in self.wall_contacts.iter().enumerate() {
-            if !c.normals.iter().chain(&c.springs).all(|v| v.is_finite()) {
+            if !(c.normals.iter().chain(&c.springs).all(|v| v.is_finite()) && c.rolling.is_finite()) {
                 return Some(format!(
-                    "wall_contacts[{i}] (particle {}, wall {}): a normal or spring is not finite",
+                    "wall_contacts[{i}] (particle {}, wall {}): a normal, spring or rolling spring is not finite",
                     c.particle, c.wall
                 ));
             }
@@ -217,6 +230,7 @@ pub fn capture(world: &mut World, scenario: &str) -> RestartFile {
                     a: store.id[i],
                     b: store.id[j],
                     spring: lists.pairs.spring[k],
+                    rolling: lists.pairs.rolling_spring.get(k).copied().unwrap_or_default(),
                 });
             }
         }
@@ -230,6 +244,7 @@ pub fn capture(world: &mut World, scenario: &str) -> RestartFile {
                 wall: lists.walls.wall[k],
                 normals: h.normal[..h.count as usize].to_vec(),
                 springs: h.spring[..h.count as usize].to_vec(),
+                rolling: h.rolling,
             }
         })
         .collect();
@@ -319,18 +334,27 @@ pub fn restore(world: &mut World, file: &RestartFile, keep_dt: Option<f64>) -> R
         );
     }
     // history
-    let pair_map: HashMap<(u64, u64), Vec3> =
-        file.pairs.iter().map(|r| ((r.a, r.b), r.spring)).collect();
+    let pair_map: HashMap<(u64, u64), (Vec3, Vec3)> = file
+        .pairs
+        .iter()
+        .map(|r| ((r.a, r.b), (r.spring, r.rolling)))
+        .collect();
+    if file.pairs.iter().any(|r| r.rolling != Vec3::ZERO) {
+        lists.pairs.rolling_spring = vec![Vec3::ZERO; lists.pairs.len()];
+    }
     for i in 0..lists.pairs.rows() {
         for k in lists.pairs.row(i) {
             let (a, b) = (store.id[i], store.id[lists.pairs.partner[k] as usize]);
             let s = pair_map
                 .get(&(a, b))
                 .copied()
-                .or_else(|| pair_map.get(&(b, a)).map(|s| -*s));
-            if let Some(s) = s {
+                .or_else(|| pair_map.get(&(b, a)).map(|(s, m)| (-*s, -*m)));
+            if let Some((s, m)) = s {
                 lists.pairs.spring[k] = s;
                 lists.pairs.touching[k] = true;
+                if let Some(slot) = lists.pairs.rolling_spring.get_mut(k) {
+                    *slot = m;
+                }
             }
         }
     }
@@ -350,6 +374,7 @@ pub fn restore(world: &mut World, file: &RestartFile, keep_dt: Option<f64>) -> R
             h.count = n as u8;
             h.normal[..n].copy_from_slice(&r.normals[..n]);
             h.spring[..n].copy_from_slice(&r.springs[..n]);
+            h.rolling = if n > 0 { r.rolling } else { Vec3::ZERO };
         }
     }
     lists.steps_since_build = file.steps_since_build;

@@ -35,6 +35,7 @@ fn file() -> RestartFile {
             a: 10,
             b: 11,
             spring: Vec3::ZERO,
+            rolling: Vec3::ZERO,
         }],
         wall_contacts: vec![],
         wall_poses_at_build: vec![],

@@ -81,6 +81,7 @@ pub fn scenario(
             clamp_normal_tension: false,
             rolling_resistance: false,
             cohesion: false,
+            ..PhysicsSpec::default()
         },
         time: TimeSpec { duration: 0.0, dt },
         neighbour: NeighbourSpec {

@@ -1,15 +1,15 @@
-//! Terms added on top of the LSD results (the `Extra` contact stage): linear cohesion
-//! (eq. 1.19–1.20) and rolling resistance (eq. 1.22–1.23), for particle pairs and
-//! particle–wall contacts.
+//! Linear cohesion (eq. 1.19–1.20) added on top of the LSD results (the `Extra` contact
+//! stage), for particle pairs and particle–wall contacts; rolling resistance, the other
+//! extra term, is in [`super::rolling_pass`].
 
-use super::rolling::{cohesive_pull, reduced_radius, rolling_couple};
+use super::rolling::cohesive_pull;
 use crate::material::PairTable;
 use crate::neighbour::list::PairList;
 use crate::neighbour::walls::WallList;
 use crate::store::{DisjointSlice, ParticleStore};
 use crate::walls::query::{sphere_wall_hits, WallHit, WallScratch};
 use crate::walls::WallStore;
-use crate::Vec3;
+
 use rayon::prelude::*;
 
 /// Rows per parallel task (fixed, so results do not depend on the thread count).
@@ -104,93 +104,4 @@ pub fn cohesion_pass(
                 }
             },
         );
-}
-
-/// Sets the rolling-resistance couple of every touching pair and wall contact.
-pub fn rolling_pass(
-    store: &ParticleStore,
-    pairs: &mut PairList,
-    walls_list: &mut WallList,
-    walls: &WallStore,
-    table: &PairTable,
-    dt: f64,
-) {
-    if pairs.couple.len() != pairs.len() {
-        pairs.enable_couples();
-    }
-    let rows = pairs.rows();
-    let (row_start, partner, touching, result) = (
-        &pairs.row_start,
-        &pairs.partner,
-        &pairs.touching,
-        &pairs.result,
-    );
-    let cohesion = (pairs.cohesion.len() == pairs.len()).then_some(&pairs.cohesion);
-    let couple = DisjointSlice::new(&mut pairs.couple);
-    (0..rows.div_ceil(ROWS_PER_TASK))
-        .into_par_iter()
-        .for_each(|t| {
-            // Separated pairs get a zero couple; touching ones are queued (branch-free)
-            // and get theirs after each row: a branch on `touching` would be mispredicted
-            // for half the candidates, and computing every candidate doubles the work.
-            let mut queue = Vec::with_capacity(64);
-            for i in t * ROWS_PER_TASK..((t + 1) * ROWS_PER_TASK).min(rows) {
-                let row = row_start[i] as usize..row_start[i + 1] as usize;
-                queue.clear();
-                queue.resize(row.len(), 0u32);
-                let mut queued = 0;
-                for k in row {
-                    // SAFETY: pair k belongs to row i, which only this task visits.
-                    unsafe { couple.write(k, Vec3::ZERO) };
-                    queue[queued] = k as u32;
-                    queued += usize::from(touching[k]);
-                }
-                for &k in &queue[..queued] {
-                    let (k, j) = (k as usize, partner[k as usize] as usize);
-                    let p = table.get(store.material[i], store.material[j]);
-                    let fc = cohesion.map_or(0.0, |c| c[k]);
-                    let moment = reduced_radius(store.radius[i], store.radius[j])
-                        * (p.mu_r * result[k].normal_force + p.muc_r * fc);
-                    let c = rolling_couple(
-                        moment,
-                        store.omega[i] - store.omega[j],
-                        store.inv_inertia[i] + store.inv_inertia[j],
-                        dt,
-                    );
-                    // SAFETY: as above.
-                    unsafe { couple.write(k, c) };
-                }
-            }
-        });
-    let has_cohesion = walls_list.cohesion.len() == walls_list.len();
-    let WallList {
-        particle,
-        wall,
-        history,
-        normal_force,
-        couple,
-        cohesion,
-        ..
-    } = walls_list;
-    let cohesion = &*cohesion;
-    (&*particle, &*wall, &*history, &*normal_force, couple)
-        .into_par_iter()
-        .enumerate()
-        .with_min_len(256)
-        .for_each(|(k, (&i, &w, h, &nf, cp))| {
-            let (i, w) = (i as usize, w as usize);
-            *cp = if h.count > 0 {
-                let p = table.get(store.material[i], walls.material[w]);
-                let fc = if has_cohesion { cohesion[k] } else { 0.0 };
-                let moment = store.radius[i] * (p.mu_r * nf + p.muc_r * fc);
-                rolling_couple(
-                    moment,
-                    store.omega[i] - walls.velocity[w].angular,
-                    store.inv_inertia[i],
-                    dt,
-                )
-            } else {
-                Vec3::ZERO
-            };
-        });
 }

@@ -1,10 +1,12 @@
 //! Contact laws (pure functions) and the contact passes that apply them.
 
+pub mod epsd;
 pub mod extra;
 pub mod lanes;
 pub mod lsd;
 pub mod pair_pass;
 pub mod pass;
 pub mod rolling;
+pub mod rolling_pass;
 pub mod system;
 pub mod wall_pass;

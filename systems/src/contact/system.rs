@@ -4,7 +4,7 @@
 use super::pass::{body_loads, gather, pair_pass, wall_pass, LsdOptions};
 use crate::material::PairTable;
 use crate::neighbour::system::ContactLists;
-use crate::resources::{Counters, PhysicsSettings, Priming, SimTime};
+use crate::resources::{Counters, PhysicsSettings, Priming, RollingSettings, SimTime};
 use crate::store::ParticleStore;
 use crate::walls::{BodyLoad, WallBody, WallStore};
 use bevy_ecs::prelude::*;
@@ -96,7 +96,8 @@ pub fn cohesion_contacts(
     super::extra::cohesion_pass(&store, &mut lists.pairs, &mut lists.walls, &walls, &table);
 }
 
-/// Rolling resistance (eq. 1.22–1.23), capped so it never reverses a relative spin.
+/// Rolling resistance by the run's [`RollingSettings`] (constant torque, eq. 1.22–1.23,
+/// or EPSD), the default settings when the resource is absent.
 pub fn rolling_resistance(
     store: Res<ParticleStore>,
     mut lists: ResMut<ContactLists>,
@@ -104,17 +105,20 @@ pub fn rolling_resistance(
     table: Res<PairTable>,
     time: Res<SimTime>,
     priming: Res<Priming>,
+    settings: Option<Res<RollingSettings>>,
 ) {
     let lists = &mut *lists;
     // Under Verlet the force stage sees the predicted spin ω + h α, and the couple is
     // applied once as h C / I (integrate.rs), so the full-step cap stops it exactly.
     let dt = if priming.0 { 0.0 } else { time.dt };
-    super::extra::rolling_pass(
+    let settings = settings.map(|s| *s).unwrap_or_default();
+    super::rolling_pass::rolling_pass(
         &store,
         &mut lists.pairs,
         &mut lists.walls,
         &walls,
         &table,
+        &settings,
         dt,
     );
 }

@@ -22,6 +22,7 @@ struct EntryResult {
     torque: Vec3,
     body_torque: Vec3,
     normal_force: f64,
+    elastic_normal_force: f64,
     max_ratio: f64,
 }
 
@@ -47,6 +48,7 @@ pub fn wall_pass(
     let couple = DisjointSlice::new(&mut list.couple);
     let body_torque = DisjointSlice::new(&mut list.body_torque);
     let normal_force = DisjointSlice::new(&mut list.normal_force);
+    let elastic = DisjointSlice::new(&mut list.elastic_normal_force);
     (0..m.div_ceil(ENTRIES_PER_TASK))
         .into_par_iter()
         .map(|t| {
@@ -74,6 +76,7 @@ pub fn wall_pass(
                     torque.write(k, r.torque);
                     body_torque.write(k, r.body_torque);
                     normal_force.write(k, r.normal_force);
+                    elastic.write(k, r.elastic_normal_force);
                 }
                 max_ratio = max_ratio.max(r.max_ratio);
             }
@@ -128,6 +131,7 @@ fn add_contact(
     out.torque += contact_torque(ri, n, ft);
     out.body_torque += (hit.point - body.origin).cross(-f);
     out.normal_force += fn_mag.abs();
+    out.elastic_normal_force += kn * hit.overlap;
     out.max_ratio = out.max_ratio.max(hit.overlap / ri);
 }
 
@@ -179,7 +183,10 @@ fn analytic_entry(
         opt,
     );
     if history.count > 1 {
-        *history = WallHistory::default();
+        *history = WallHistory {
+            rolling: history.rolling,
+            ..WallHistory::default()
+        };
     }
     history.count = 1;
     history.normal[0] = hit.normal;
@@ -212,9 +219,12 @@ fn entry(
     let mut out = EntryResult::default();
     let old = *history;
     let mut taken = [false; MAX_WALL_CONTACTS];
-    let mut new = WallHistory::default();
+    let mut new = WallHistory {
+        rolling: if old.count > 0 { old.rolling } else { Vec3::ZERO },
+        ..WallHistory::default()
+    };
     if hits.is_empty() {
-        *history = new;
+        *history = WallHistory::default();
         return out;
     }
     let law = wall_law(store, i, w, walls, table);
@@ -230,6 +240,9 @@ fn entry(
         new.normal[c] = hit.normal;
         new.spring[c] = spring;
         new.count += 1;
+    }
+    if new.count == 0 {
+        new.rolling = Vec3::ZERO;
     }
     *history = new;
     out

@@ -48,6 +48,9 @@ pub struct PairList {
     pub couple: Vec<Vec3>,
     /// Cohesive pull of the step, N (empty unless the cohesion plugin runs).
     pub cohesion: Vec<f64>,
+    /// Rolling spring `Mk` of each pair (the couple on i; j gets the opposite), N·m:
+    /// contact history of the EPSD rolling model (empty unless that model runs).
+    pub rolling_spring: Vec<Vec3>,
     /// Transpose: column `j` lists the pair indices where j is the partner.
     pub col_start: Vec<u32>,
     /// Pair indices, grouped by partner.
@@ -121,6 +124,7 @@ impl PairList {
             row_sum: Vec::new(),
             couple: Vec::new(),
             cohesion: Vec::new(),
+            rolling_spring: Vec::new(),
             col_start: Vec::new(),
             col_pair: Vec::new(),
         };
@@ -173,41 +177,51 @@ impl PairList {
         self.col_pair = col_pair;
     }
 
-    /// Copies the history of pairs that persist from `old` into `self`.
+    /// Copies the history of pairs that persist from `old` into `self`: the tangential
+    /// spring and, when `old` carries them, the rolling springs.
     ///
     /// `old_slot[a]` is the index particle `a` of the new list had in the old one
     /// ([`NO_SLOT`] if it is new). A pair stored the other way round in the old list
-    /// gets its spring negated (δt is antisymmetric).
+    /// gets its springs negated (δt and Mk are antisymmetric).
     pub fn carry_history_from(&mut self, old: &PairList, old_slot: &[u32]) {
         if old.is_empty() {
             return;
         }
         let rows = self.rows();
-        let (row_start, partner) = (&self.row_start, &self.partner);
-        let springs = self.spring.par_iter_mut().zip(self.touching.par_iter_mut());
+        let row_start = &self.row_start;
         // Rows are independent; each pair looks itself up in the old list.
         let pair_rows: Vec<u32> = (0..rows)
             .flat_map(|i| std::iter::repeat_n(i as u32, (row_start[i + 1] - row_start[i]) as usize))
             .collect();
-        springs.enumerate().for_each(|(k, (s, t))| {
-            let a = pair_rows[k] as usize;
-            let b = partner[k] as usize;
-            let (oa, ob) = (old_slot[a], old_slot[b]);
-            if oa == NO_SLOT || ob == NO_SLOT {
-                return;
-            }
-            let found = if oa < ob {
-                old.find(oa as usize, ob).map(|q| (q, 1.0))
-            } else {
-                old.find(ob as usize, oa).map(|q| (q, -1.0))
-            };
-            if let Some((q, sign)) = found {
-                if old.touching[q] {
-                    *s = old.spring[q] * sign;
-                    *t = true;
+        let partner = &self.partner;
+        let found: Vec<Option<(u32, f64)>> = (0..self.len())
+            .into_par_iter()
+            .map(|k| {
+                let (oa, ob) = (old_slot[pair_rows[k] as usize], old_slot[partner[k] as usize]);
+                if oa == NO_SLOT || ob == NO_SLOT {
+                    return None;
                 }
+                let q = if oa < ob {
+                    old.find(oa as usize, ob).map(|q| (q, 1.0))
+                } else {
+                    old.find(ob as usize, oa).map(|q| (q, -1.0))
+                };
+                q.filter(|&(q, _)| old.touching[q]).map(|(q, s)| (q as u32, s))
+            })
+            .collect();
+        let springs = self.spring.par_iter_mut().zip(self.touching.par_iter_mut());
+        springs.zip(&found).for_each(|((s, t), f)| {
+            if let Some((q, sign)) = *f {
+                *s = old.spring[q as usize] * sign;
+                *t = true;
             }
         });
+        if old.rolling_spring.len() == old.len() {
+            self.rolling_spring = found
+                .par_iter()
+                .map(|f| f.map_or(Vec3::ZERO, |(q, sign)| old.rolling_spring[q as usize] * sign))
+                .collect();
+        }
     }
 }
 

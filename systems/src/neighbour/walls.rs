@@ -21,6 +21,9 @@ pub struct WallHistory {
     pub normal: [Vec3; MAX_WALL_CONTACTS],
     /// Tangential spring of each, m.
     pub spring: [Vec3; MAX_WALL_CONTACTS],
+    /// Rolling spring `Mk` of the entry (the couple on the particle), N·m: the EPSD
+    /// model's history, one per (particle, body) entry, kept while any contact lasts.
+    pub rolling: Vec3,
 }
 
 impl WallHistory {
@@ -66,6 +69,8 @@ pub struct WallList {
     pub body_torque: Vec<Vec3>,
     /// Sum of normal force magnitudes of the step, N.
     pub normal_force: Vec<f64>,
+    /// Sum of the elastic normal forces `kn δn` of the step, N.
+    pub elastic_normal_force: Vec<f64>,
     /// Cohesive pull of the step, N (empty unless the cohesion plugin runs).
     pub cohesion: Vec<f64>,
 }
@@ -85,6 +90,21 @@ impl WallList {
     #[inline]
     pub fn row(&self, i: usize) -> std::ops::Range<usize> {
         self.row_start[i] as usize..self.row_start[i + 1] as usize
+    }
+
+    /// The mean contact normal of entry `k` (particle → wall; zero when not touching).
+    #[inline]
+    pub fn mean_normal(&self, k: usize) -> Vec3 {
+        let h = &self.history[k];
+        match h.count {
+            0 => Vec3::ZERO,
+            1 => h.normal[0],
+            c => h.normal[..c as usize]
+                .iter()
+                .copied()
+                .sum::<Vec3>()
+                .normalize_or_zero(),
+        }
     }
 
     /// Whether entry `k` touched at the last step.
@@ -139,6 +159,7 @@ impl WallList {
             couple: vec![Vec3::ZERO; m],
             body_torque: vec![Vec3::ZERO; m],
             normal_force: vec![0.0; m],
+            elastic_normal_force: vec![0.0; m],
             cohesion: Vec::new(),
         }
     }

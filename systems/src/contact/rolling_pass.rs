@@ -1,0 +1,254 @@
+//! The rolling-resistance pass (the `Extra` contact stage, after cohesion): a couple on
+//! every touching pair and particle–wall entry, by the run's [`RollingModel`].
+//!
+//! Constant torque (thesis eq. 1.22–1.23): each contact's couple is capped so that the
+//! couples of a particle together never reverse its spin relative to a neighbour: the
+//! cap that would stop the relative spin of contact k in one step is shared among the
+//! rolling contacts of both particles, `|Ck| ≤ |ωr| / (dt (n_i/I_i + n_j/I_j))` with
+//! `n_i` the touching contacts of i. With one contact each this is the full stop; with
+//! several, their sum stops a particle spinning against resting neighbours exactly
+//! (tests/rolling_models.rs). EPSD: [`super::epsd`], its springs kept as contact history
+//! in [`PairList::rolling_spring`] and [`WallHistory::rolling`].
+//!
+//! [`WallHistory::rolling`]: crate::neighbour::walls::WallHistory::rolling
+
+use super::epsd::{
+    driving_spin, epsd_couple, reduced_rolling_inertia, rolling_damping, rolling_stiffness,
+    side_rolling_inertia, EpsdLaw,
+};
+use super::rolling::{reduced_radius, rolling_couple};
+use crate::material::{PairParams, PairTable};
+use crate::neighbour::list::PairList;
+use crate::neighbour::walls::WallList;
+use crate::resources::{RollingModel, RollingNormalForce, RollingSettings};
+use crate::store::{DisjointSlice, ParticleStore};
+use crate::walls::WallStore;
+use crate::Vec3;
+use rayon::prelude::*;
+
+/// Rows per parallel task (fixed, so results do not depend on the thread count).
+const ROWS_PER_TASK: usize = 128;
+
+/// What one contact's couple depends on, besides its spring.
+struct RollingContact {
+    /// Contact normal (i → j, or particle → wall).
+    n: Vec3,
+    /// ωi − ωj (or − the wall's spin).
+    rel_spin: Vec3,
+    /// Reduced radius R* (the particle's radius against a wall).
+    r_star: f64,
+    /// The limit `R* (μr |Fn| + μr,c |Fc|)`, N·m.
+    limit: f64,
+    /// `n_i/I_i + n_j/I_j` (constant torque's shared cap).
+    shared_inv_inertia: f64,
+    /// Reduced rolling inertia Ir (EPSD damping).
+    rolling_inertia: f64,
+}
+
+/// The couple on i of one contact by the run's model, advancing `spring` under EPSD.
+#[inline]
+fn contact_couple(
+    s: &RollingSettings,
+    p: &PairParams,
+    c: &RollingContact,
+    spring: &mut Vec3,
+    dt: f64,
+) -> Vec3 {
+    let w = driving_spin(c.rel_spin, c.n, s.include_twist);
+    match s.model {
+        RollingModel::ConstantTorque => rolling_couple(c.limit, w, c.shared_inv_inertia, dt),
+        RollingModel::Epsd(e) => {
+            let kr = rolling_stiffness(e.stiffness_factor, p.kn, p.mu_r, c.r_star);
+            let law = EpsdLaw {
+                kr,
+                cr: rolling_damping(e.damping_ratio, c.rolling_inertia, kr),
+                limit: c.limit,
+            };
+            epsd_couple(spring, c.n, w, &law, s.include_twist, dt)
+        }
+    }
+}
+
+/// The normal force of the limit: the whole `|Fn|` or its elastic part.
+#[inline]
+fn limit_force(s: &RollingSettings, total: f64, elastic: f64) -> f64 {
+    match s.normal_force {
+        RollingNormalForce::Total => total,
+        RollingNormalForce::Elastic => elastic.max(0.0),
+    }
+}
+
+/// Touching contacts (pairs and wall entries) of every particle.
+fn contact_counts(pairs: &PairList, walls: &WallList, n: usize) -> Vec<u32> {
+    let has_pairs = pairs.rows() == n;
+    let has_walls = walls.row_start.len() == n + 1;
+    (0..n)
+        .into_par_iter()
+        .with_min_len(512)
+        .map(|i| {
+            let mut c = 0u32;
+            if has_pairs {
+                c += pairs.row(i).map(|k| u32::from(pairs.touching[k])).sum::<u32>();
+                let col = pairs.col_start[i] as usize..pairs.col_start[i + 1] as usize;
+                c += pairs.col_pair[col]
+                    .iter()
+                    .map(|&k| u32::from(pairs.touching[k as usize]))
+                    .sum::<u32>();
+            }
+            if has_walls {
+                c += walls.row(i).map(|k| u32::from(walls.touching(k))).sum::<u32>();
+            }
+            c
+        })
+        .collect()
+}
+
+/// Sets the rolling-resistance couple of every touching pair and wall entry (zero for
+/// the rest) and, under EPSD, advances their rolling springs (zeroed when apart).
+pub fn rolling_pass(
+    store: &ParticleStore,
+    pairs: &mut PairList,
+    walls_list: &mut WallList,
+    walls: &WallStore,
+    table: &PairTable,
+    settings: &RollingSettings,
+    dt: f64,
+) {
+    let n = store.len();
+    if pairs.couple.len() != pairs.len() {
+        pairs.enable_couples();
+    }
+    let epsd = matches!(settings.model, RollingModel::Epsd(_));
+    if !epsd {
+        pairs.rolling_spring.clear();
+    } else if pairs.rolling_spring.len() != pairs.len() {
+        pairs.rolling_spring = vec![Vec3::ZERO; pairs.len()];
+    }
+    let counts = match settings.model {
+        RollingModel::ConstantTorque => contact_counts(pairs, walls_list, n),
+        RollingModel::Epsd(_) => Vec::new(),
+    };
+    let count = |i: usize| counts.get(i).map_or(1.0, |&c| f64::from(c.max(1)));
+    let side = |i: usize| side_rolling_inertia(store.inv_mass[i], store.inv_inertia[i], store.radius[i]);
+    pair_couples(store, pairs, table, settings, dt, &count, &side);
+    let has_cohesion = walls_list.cohesion.len() == walls_list.len();
+    let WallList {
+        particle,
+        wall,
+        history,
+        normal_force,
+        elastic_normal_force,
+        couple,
+        cohesion,
+        ..
+    } = walls_list;
+    let cohesion = &*cohesion;
+    (&*particle, &*wall, history, &*normal_force, &*elastic_normal_force, couple)
+        .into_par_iter()
+        .enumerate()
+        .with_min_len(256)
+        .for_each(|(k, (&i, &w, h, &nf, &ef, cp))| {
+            let (i, w) = (i as usize, w as usize);
+            *cp = Vec3::ZERO;
+            if h.count == 0 {
+                h.rolling = Vec3::ZERO;
+                return;
+            }
+            let p = table.get(store.material[i], walls.material[w]);
+            let fc = if has_cohesion { cohesion[k] } else { 0.0 };
+            let ri = store.radius[i];
+            let normal = if h.count == 1 {
+                h.normal[0]
+            } else {
+                h.normal[..h.count as usize].iter().copied().sum::<Vec3>().normalize_or_zero()
+            };
+            let c = RollingContact {
+                n: normal,
+                rel_spin: store.omega[i] - walls.velocity[w].angular,
+                r_star: ri,
+                limit: ri * (p.mu_r * limit_force(settings, nf, ef) + p.muc_r * fc),
+                shared_inv_inertia: count(i) * store.inv_inertia[i],
+                rolling_inertia: side(i),
+            };
+            *cp = contact_couple(settings, p, &c, &mut h.rolling, dt);
+        });
+}
+
+/// The pair half of [`rolling_pass`]. `count(i)` is i's touching contacts (constant
+/// torque's shared cap), `side(i)` its rolling inertia `I + m R²`.
+fn pair_couples(
+    store: &ParticleStore,
+    pairs: &mut PairList,
+    table: &PairTable,
+    settings: &RollingSettings,
+    dt: f64,
+    count: &(impl Fn(usize) -> f64 + Sync),
+    side: &(impl Fn(usize) -> f64 + Sync),
+) {
+    let rows = pairs.rows();
+    let (row_start, partner, touching, result) = (
+        &pairs.row_start,
+        &pairs.partner,
+        &pairs.touching,
+        &pairs.result,
+    );
+    let cohesion = (pairs.cohesion.len() == pairs.len()).then_some(&pairs.cohesion);
+    let couple = DisjointSlice::new(&mut pairs.couple);
+    let has_springs = pairs.rolling_spring.len() == pairs.partner.len();
+    let springs = DisjointSlice::new(&mut pairs.rolling_spring);
+    (0..rows.div_ceil(ROWS_PER_TASK))
+        .into_par_iter()
+        .for_each(|t| {
+            // Separated pairs get a zero couple (and spring); touching ones are queued
+            // (branch-free) and get theirs after each row: a branch on `touching` would
+            // be mispredicted for half the candidates.
+            let mut queue = Vec::with_capacity(64);
+            let mut spare = Vec3::ZERO;
+            for i in t * ROWS_PER_TASK..((t + 1) * ROWS_PER_TASK).min(rows) {
+                let row = row_start[i] as usize..row_start[i + 1] as usize;
+                queue.clear();
+                queue.resize(row.len(), 0u32);
+                let mut queued = 0;
+                for k in row {
+                    // SAFETY: pair k belongs to row i, which only this task visits.
+                    unsafe {
+                        couple.write(k, Vec3::ZERO);
+                        if has_springs {
+                            let s = springs.get_mut(k);
+                            *s *= f64::from(u8::from(touching[k]));
+                        }
+                    }
+                    queue[queued] = k as u32;
+                    queued += usize::from(touching[k]);
+                }
+                for &k in &queue[..queued] {
+                    let (k, j) = (k as usize, partner[k as usize] as usize);
+                    let d = store.pos[j] - store.pos[i];
+                    let dist = d.length();
+                    if dist == 0.0 {
+                        continue;
+                    }
+                    let (ri, rj) = (store.radius[i], store.radius[j]);
+                    let p = table.get(store.material[i], store.material[j]);
+                    let r_star = reduced_radius(ri, rj);
+                    let fc = cohesion.map_or(0.0, |c| c[k]);
+                    let fnorm =
+                        limit_force(settings, result[k].normal_force, p.kn * (ri + rj - dist));
+                    let c = RollingContact {
+                        n: d / dist,
+                        rel_spin: store.omega[i] - store.omega[j],
+                        r_star,
+                        limit: r_star * (p.mu_r * fnorm + p.muc_r * fc),
+                        shared_inv_inertia: count(i) * store.inv_inertia[i]
+                            + count(j) * store.inv_inertia[j],
+                        rolling_inertia: reduced_rolling_inertia(side(i), side(j)),
+                    };
+                    // SAFETY: as above.
+                    unsafe {
+                        let spring = if has_springs { springs.get_mut(k) } else { &mut spare };
+                        couple.write(k, contact_couple(settings, p, &c, spring, dt));
+                    }
+                }
+            }
+        });
+}
