@@ -204,3 +204,30 @@ fn bad_set_override_names_the_path() {
         "{msg}"
     );
 }
+
+#[test]
+fn bad_epsd_parameters_are_named() {
+    let good = GOOD.replace(
+        "integrator: Gfx)",
+        "integrator: Gfx, rolling_resistance: true, rolling_model: Epsd((stiffness_factor: 2.25, damping_ratio: 0.3)))",
+    );
+    assert_ne!(good, GOOD, "the physics line of fill_quick.ron changed");
+    let (code, msg) = check(&good);
+    assert_eq!(code, 0, "{msg}");
+    let (code, msg) = check(&good.replace("stiffness_factor: 2.25", "stiffness_factor: -1.0"));
+    assert_ne!(code, 0);
+    assert!(
+        msg.contains("physics.rolling_model.Epsd.stiffness_factor") && msg.contains("2.25"),
+        "{msg}"
+    );
+    let (code, msg) = check(&good.replace("damping_ratio: 0.3", "damping_ratio: -0.3"));
+    assert_ne!(code, 0);
+    assert!(
+        msg.contains("physics.rolling_model.Epsd.damping_ratio"),
+        "{msg}"
+    );
+    // an unknown model is named with the ones there are
+    let (code, msg) = check(&good.replace("Epsd((", "Espd(("));
+    assert_ne!(code, 0);
+    assert!(msg.contains("Espd") && msg.contains("Epsd"), "{msg}");
+}

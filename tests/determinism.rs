@@ -5,7 +5,7 @@
 mod common;
 use common::*;
 use powdersim::scenario::DtSpec;
-use powdersim::systems::resources::Integrator;
+use powdersim::systems::resources::{Integrator, RollingModel};
 use powdersim::systems::restart;
 use powdersim::systems::Vec3;
 
@@ -78,9 +78,33 @@ fn one_and_two_threads_give_identical_bits() {
     }
 }
 
+/// [`bed`] with EPSD rolling resistance (its springs are contact history too).
+fn epsd_bed(integrator: Integrator) -> powdersim::scenario::Scenario {
+    let mut s = bed(integrator);
+    for m in s.materials.values_mut() {
+        m.mu_r = 0.2;
+    }
+    s.physics.rolling_resistance = true;
+    s.physics.rolling_model = RollingModel::Epsd(Default::default());
+    // spun particles, so that the rolling springs wind up in the first contacts
+    if let powdersim::scenario::ParticleSource::List(ps) = &mut s.particles {
+        for (i, p) in ps.iter_mut().enumerate() {
+            let a = i as f64;
+            p.angular_velocity = Vec3::new((1.3 * a).sin(), (0.7 * a).cos(), 0.2) * 50.0;
+        }
+    }
+    s
+}
+
 #[test]
 fn restart_continues_bit_identically() {
-    for integ in [Integrator::Gfx, Integrator::Verlet] {
+    let cases = [
+        (Integrator::Gfx, bed as fn(Integrator) -> _),
+        (Integrator::Verlet, bed),
+        (Integrator::Gfx, epsd_bed),
+        (Integrator::Verlet, epsd_bed),
+    ];
+    for (integ, bed) in cases {
         let n = 4000;
         let straight = run_steps(bed(integ), 2 * n, 2);
         let dir = tempfile::tempdir().unwrap();
@@ -98,6 +122,14 @@ fn restart_continues_bit_identically() {
             !file.pairs.is_empty() && !file.wall_contacts.is_empty(),
             "the test must carry contact history"
         );
+        if bed(integ).physics.rolling_resistance {
+            let wound = |v: &Vec3| v.length() > 0.0;
+            assert!(
+                file.pairs.iter().any(|p| wound(&p.rolling))
+                    && file.wall_contacts.iter().any(|c| wound(&c.rolling)),
+                "the EPSD case must carry rolling springs"
+            );
+        }
         let mut s = bed(integ);
         s.particles = powdersim::scenario::ParticleSource::Restart(path.display().to_string());
         let mut sim = powdersim::run::Simulation::new(powdersim::scenario::LoadedScenario {

@@ -283,7 +283,10 @@ fn a_spun_cohesive_chain_locks_into_rigid_rotation_with_its_angular_momentum() {
     let spins = cohesive_chain(Integrator::Gfx, 3e-6, w0, 70_000);
     println!("gfx at 3e-6 s: spins {spins:?}");
     for w in &spins {
-        assert!(((w.y - expect) / expect).abs() < 2e-3, "{spins:?} vs {expect}");
+        assert!(
+            ((w.y - expect) / expect).abs() < 2e-3,
+            "{spins:?} vs {expect}"
+        );
     }
     // `check` warns about the unstable step and not about the stable ones
     let warns = |integ, dt| {

@@ -133,6 +133,22 @@ pub fn validate(s: &Scenario) -> Vec<String> {
     if !(s.time.duration.is_finite() && s.time.duration >= 0.0) {
         out.push(format!("time.duration: {} must be ≥ 0 s", s.time.duration));
     }
+    if let powdersim_systems::resources::RollingModel::Epsd(e) = s.physics.rolling_model {
+        if !(e.stiffness_factor.is_finite() && e.stiffness_factor > 0.0) {
+            out.push(format!(
+                "physics.rolling_model.Epsd.stiffness_factor: {} must be a finite number > 0 (Ai et al. and \
+                 LIGGGHTS epsd2 use 2.25)",
+                e.stiffness_factor
+            ));
+        }
+        if !(e.damping_ratio.is_finite() && e.damping_ratio >= 0.0) {
+            out.push(format!(
+                "physics.rolling_model.Epsd.damping_ratio: {} must be a finite number ≥ 0 (Ai et al. use 0.3; 0 \
+                 for an undamped spring)",
+                e.damping_ratio
+            ));
+        }
+    }
     match s.time.dt {
         DtSpec::Fixed(dt) if !(dt.is_finite() && dt > 0.0) => out.push(format!(
             "time.dt: Fixed({dt}) must be > 0 s (e.g. Fixed(2e-6) or CollisionFraction(50))"

@@ -164,7 +164,8 @@ impl RestartFile {
             }
         }
         for (i, c) in self.wall_contacts.iter().enumerate() {
-            if !(c.normals.iter().chain(&c.springs).all(|v| v.is_finite()) && c.rolling.is_finite()) {
+            if !(c.normals.iter().chain(&c.springs).all(|v| v.is_finite()) && c.rolling.is_finite())
+            {
                 return Some(format!(
                     "wall_contacts[{i}] (particle {}, wall {}): a normal, spring or rolling spring is not finite",
                     c.particle, c.wall
@@ -230,7 +231,12 @@ pub fn capture(world: &mut World, scenario: &str) -> RestartFile {
                     a: store.id[i],
                     b: store.id[j],
                     spring: lists.pairs.spring[k],
-                    rolling: lists.pairs.rolling_spring.get(k).copied().unwrap_or_default(),
+                    rolling: lists
+                        .pairs
+                        .rolling_spring
+                        .get(k)
+                        .copied()
+                        .unwrap_or_default(),
                 });
             }
         }

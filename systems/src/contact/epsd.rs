@@ -179,7 +179,10 @@ mod tests {
         let mut s = Vec3::new(0.3, 0.0, 0.0);
         let c = epsd_couple(&mut s, Vec3::Z, Vec3::ZERO, &law(), false, 0.0);
         assert_eq!((s, c), (Vec3::new(0.3, 0.0, 0.0), s));
-        let none = EpsdLaw { limit: 0.0, ..law() };
+        let none = EpsdLaw {
+            limit: 0.0,
+            ..law()
+        };
         let c = epsd_couple(&mut s, Vec3::Z, Vec3::X, &none, false, 0.1);
         assert_eq!((s, c), (Vec3::ZERO, Vec3::ZERO));
     }

@@ -88,7 +88,10 @@ fn contact_counts(pairs: &PairList, walls: &WallList, n: usize) -> Vec<u32> {
         .map(|i| {
             let mut c = 0u32;
             if has_pairs {
-                c += pairs.row(i).map(|k| u32::from(pairs.touching[k])).sum::<u32>();
+                c += pairs
+                    .row(i)
+                    .map(|k| u32::from(pairs.touching[k]))
+                    .sum::<u32>();
                 let col = pairs.col_start[i] as usize..pairs.col_start[i + 1] as usize;
                 c += pairs.col_pair[col]
                     .iter()
@@ -96,7 +99,10 @@ fn contact_counts(pairs: &PairList, walls: &WallList, n: usize) -> Vec<u32> {
                     .sum::<u32>();
             }
             if has_walls {
-                c += walls.row(i).map(|k| u32::from(walls.touching(k))).sum::<u32>();
+                c += walls
+                    .row(i)
+                    .map(|k| u32::from(walls.touching(k)))
+                    .sum::<u32>();
             }
             c
         })
@@ -129,7 +135,8 @@ pub fn rolling_pass(
         RollingModel::Epsd(_) => Vec::new(),
     };
     let count = |i: usize| counts.get(i).map_or(1.0, |&c| f64::from(c.max(1)));
-    let side = |i: usize| side_rolling_inertia(store.inv_mass[i], store.inv_inertia[i], store.radius[i]);
+    let side =
+        |i: usize| side_rolling_inertia(store.inv_mass[i], store.inv_inertia[i], store.radius[i]);
     pair_couples(store, pairs, table, settings, dt, &count, &side);
     let has_cohesion = walls_list.cohesion.len() == walls_list.len();
     let WallList {
@@ -143,7 +150,14 @@ pub fn rolling_pass(
         ..
     } = walls_list;
     let cohesion = &*cohesion;
-    (&*particle, &*wall, history, &*normal_force, &*elastic_normal_force, couple)
+    (
+        &*particle,
+        &*wall,
+        history,
+        &*normal_force,
+        &*elastic_normal_force,
+        couple,
+    )
         .into_par_iter()
         .enumerate()
         .with_min_len(256)
@@ -160,7 +174,11 @@ pub fn rolling_pass(
             let normal = if h.count == 1 {
                 h.normal[0]
             } else {
-                h.normal[..h.count as usize].iter().copied().sum::<Vec3>().normalize_or_zero()
+                h.normal[..h.count as usize]
+                    .iter()
+                    .copied()
+                    .sum::<Vec3>()
+                    .normalize_or_zero()
             };
             let c = RollingContact {
                 n: normal,
@@ -245,7 +263,11 @@ fn pair_couples(
                     };
                     // SAFETY: as above.
                     unsafe {
-                        let spring = if has_springs { springs.get_mut(k) } else { &mut spare };
+                        let spring = if has_springs {
+                            springs.get_mut(k)
+                        } else {
+                            &mut spare
+                        };
                         couple.write(k, contact_couple(settings, p, &c, spring, dt));
                     }
                 }

@@ -220,7 +220,11 @@ fn entry(
     let old = *history;
     let mut taken = [false; MAX_WALL_CONTACTS];
     let mut new = WallHistory {
-        rolling: if old.count > 0 { old.rolling } else { Vec3::ZERO },
+        rolling: if old.count > 0 {
+            old.rolling
+        } else {
+            Vec3::ZERO
+        },
         ..WallHistory::default()
     };
     if hits.is_empty() {

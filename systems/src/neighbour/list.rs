@@ -197,7 +197,10 @@ impl PairList {
         let found: Vec<Option<(u32, f64)>> = (0..self.len())
             .into_par_iter()
             .map(|k| {
-                let (oa, ob) = (old_slot[pair_rows[k] as usize], old_slot[partner[k] as usize]);
+                let (oa, ob) = (
+                    old_slot[pair_rows[k] as usize],
+                    old_slot[partner[k] as usize],
+                );
                 if oa == NO_SLOT || ob == NO_SLOT {
                     return None;
                 }
@@ -206,7 +209,8 @@ impl PairList {
                 } else {
                     old.find(ob as usize, oa).map(|q| (q, -1.0))
                 };
-                q.filter(|&(q, _)| old.touching[q]).map(|(q, s)| (q as u32, s))
+                q.filter(|&(q, _)| old.touching[q])
+                    .map(|(q, s)| (q as u32, s))
             })
             .collect();
         let springs = self.spring.par_iter_mut().zip(self.touching.par_iter_mut());
@@ -219,7 +223,11 @@ impl PairList {
         if old.rolling_spring.len() == old.len() {
             self.rolling_spring = found
                 .par_iter()
-                .map(|f| f.map_or(Vec3::ZERO, |(q, sign)| old.rolling_spring[q as usize] * sign))
+                .map(|f| {
+                    f.map_or(Vec3::ZERO, |(q, sign)| {
+                        old.rolling_spring[q as usize] * sign
+                    })
+                })
                 .collect();
         }
     }
@@ -308,5 +316,22 @@ mod tests {
         let k2 = new.find(0, 1).unwrap();
         assert!(new.touching[k2]);
         assert_eq!(new.spring[k2], Vec3::new(0.0, -1e-6, 0.0));
+        assert!(
+            new.rolling_spring.is_empty(),
+            "no rolling springs unless the old list had them"
+        );
+        // EPSD rolling springs travel the same way, bit for bit, negated when swapped
+        old.rolling_spring = vec![Vec3::ZERO; old.len()];
+        old.rolling_spring[k] = Vec3::new(3e-7, 0.0, -1e-9);
+        let (_, mut new) = build_sorted(&swapped, &radius, 0.0);
+        new.carry_history_from(&old, &[1, 0, 2]);
+        assert_eq!(new.rolling_spring.len(), new.len());
+        assert_eq!(new.rolling_spring[k2], Vec3::new(-3e-7, 0.0, 1e-9));
+        let (_, mut same) = build_sorted(&pos, &radius, 0.0);
+        same.carry_history_from(&old, &[0, 1, 2]);
+        assert_eq!(
+            same.rolling_spring[same.find(0, 1).unwrap()],
+            old.rolling_spring[k]
+        );
     }
 }
