@@ -7,7 +7,7 @@ use common::*;
 use powdersim::run::{RunOptions, Simulation};
 use powdersim::scenario::*;
 use powdersim::systems::fill::{FillRegion, RadiusDistribution};
-use powdersim::systems::resources::{Counters, Integrator};
+use powdersim::systems::resources::{Counters, EpsdParams, Integrator, RollingModel};
 use powdersim::systems::Vec3;
 
 /// The time step of the scenarios (fill_quick, bench, the thesis-size FT4 runs) for
@@ -20,6 +20,8 @@ struct Rest {
     vmax: f64,
     /// Centre-of-mass displacement over the measured steps, m.
     drift: Vec3,
+    /// Mean kinetic energy per particle at the end, J.
+    kinetic_energy: f64,
     /// The warnings `check` gives the scenario.
     warnings: Vec<String>,
 }
@@ -27,7 +29,19 @@ struct Rest {
 /// Pours 60 spheres (r 0.7–0.9 mm) into a 7 mm cylinder, settles them for up to
 /// `settle_time`, then steps `steps` more with gfx at `dt`.
 fn resting_bed(dt: f64, spin: bool, steps: u32, settle_time: f64) -> Rest {
-    let m = material(2500.0, 1e5, 0.3, 0.75);
+    resting_bed_with(dt, spin, steps, settle_time, None)
+}
+
+/// [`resting_bed`] with rolling resistance μr = 0.2 by `rolling` when given.
+fn resting_bed_with(
+    dt: f64,
+    spin: bool,
+    steps: u32,
+    settle_time: f64,
+    rolling: Option<RollingModel>,
+) -> Rest {
+    let mut m = material(2500.0, 1e5, 0.3, 0.75);
+    m.mu_r = if rolling.is_some() { 0.2 } else { 0.0 };
     let cylinder = WallSpec {
         name: "cylinder".into(),
         material: "w".into(),
@@ -51,6 +65,10 @@ fn resting_bed(dt: f64, spin: bool, steps: u32, settle_time: f64) -> Rest {
         DtSpec::Fixed(dt),
     );
     s.physics.spin = spin;
+    if let Some(model) = rolling {
+        s.physics.rolling_resistance = true;
+        s.physics.rolling_model = model;
+    }
     let settle = SettleSpec {
         mean_kinetic_energy: 1e-14,
         max_time: settle_time,
@@ -101,9 +119,11 @@ fn resting_bed(dt: f64, spin: bool, steps: u32, settle_time: f64) -> Rest {
         }
     }
     let drift = com(&mut sim) - c0;
+    let kinetic_energy = sim.mean_kinetic_energy();
     println!(
         "dt {dt:.1e} s, spin {spin}: settled by {ended} after {t_settle:.3} s (mean KE {ke:.2e} J); \
-         over {steps} steps the largest speed is {vmax:.3e} m/s, the centre of mass moved {drift:?} m"
+         over {steps} steps the largest speed is {vmax:.3e} m/s, the centre of mass moved {drift:?} m, \
+         mean kinetic energy at the end {kinetic_energy:.3e} J"
     );
     assert_eq!(
         states(&mut sim).len(),
@@ -114,6 +134,7 @@ fn resting_bed(dt: f64, spin: bool, steps: u32, settle_time: f64) -> Rest {
     Rest {
         vmax,
         drift,
+        kinetic_energy,
         warnings,
     }
 }
@@ -175,4 +196,20 @@ fn a_resting_bed_with_spin_needs_the_tangential_step_that_check_asks_for() {
         fine.warnings
     );
     assert!(fine.drift.z.abs() < 1e-9, "{:?}", fine.drift);
+}
+
+#[test]
+fn a_resting_bed_with_epsd_rolling_comes_to_rest() {
+    // Spin on and EPSD rolling resistance (μr 0.2, ηr 0.3): at a dt that resolves the
+    // tangential–rotational mode (1.2e-6 s, ω_t·dt = 0.53) the kinetic energy decays to
+    // round-off; at the thesis's 2e-6 s (0.88) the figure is printed.
+    let epsd = Some(RollingModel::Epsd(EpsdParams::default()));
+    let fine = resting_bed_with(1.2e-6, true, 200_000, 0.4, epsd);
+    let coarse = resting_bed_with(DEFAULT_DT, true, 200_000, 0.4, epsd);
+    println!(
+        "EPSD bed: mean kinetic energy {:.3e} J at dt 1.2e-6 s, {:.3e} J at 2e-6 s",
+        fine.kinetic_energy, coarse.kinetic_energy
+    );
+    assert!(fine.kinetic_energy < 1e-25, "{:.3e} J", fine.kinetic_energy);
+    assert!(fine.drift.length() < 1e-9, "{:?}", fine.drift);
 }
