@@ -77,7 +77,17 @@ pub fn build(loaded: &LoadedScenario) -> Result<BuiltApp, ScenarioError> {
         }
         None => scenario::shortest_collision_time(s),
     };
-    let dt = scenario::time_step(s, t_col)?;
+    let sizes = match &restart_file {
+        Some(r) => crate::stability::size_ranges(
+            r.particles
+                .iter()
+                .filter(|p| s.materials.contains_key(&p.material))
+                .map(|p| (p.material.as_str(), p.r)),
+        ),
+        None => crate::stability::scenario_size_ranges(s).unwrap_or_default(),
+    };
+    let modes = crate::stability::active_modes(s, &sizes);
+    let dt = scenario::time_step(s, t_col, &modes)?;
 
     let mut app = App::new();
     let physics = PhysicsSettings {

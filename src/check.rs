@@ -2,6 +2,7 @@
 //! decide whether its time step is safe.
 
 use crate::scenario::{self, LoadedScenario, ParticleSource};
+use crate::stability::{self, limits::BED_FRACTION_OF_LIMIT, Mode, ModeReport};
 use serde::Serialize;
 
 /// dt/t_col above which `check` warns.
@@ -9,19 +10,59 @@ pub const WARN_DT_OVER_TCOL: f64 = 0.1;
 /// dt/t_col above which `check` fails (fewer than 4 steps per collision).
 pub const MAX_DT_OVER_TCOL: f64 = 0.25;
 
-/// Largest ω_t·dt (stiffest tangential–rotational contact mode times the step) that
-/// closed contacts stand under gfx: a spun cohesive chain locks into rigid rotation at
-/// 0.52 and is driven unstable at 0.78 (tests/rolling_cohesion.rs); a resting bed comes
-/// to rest at 0.53 and keeps moving at 0.66 and 0.88 (tests/stability_rest.rs).
-pub const MAX_COHESIVE_TANGENTIAL_STEP_GFX: f64 = 0.55;
-/// As [`MAX_COHESIVE_TANGENTIAL_STEP_GFX`] under Verlet, which is stable at 0.26 and not
-/// at 0.52 (a resting bed keeps moving at 0.44 and blows up at 0.88).
-pub const MAX_COHESIVE_TANGENTIAL_STEP_VERLET: f64 = 0.3;
-
 /// Largest distance a body point may move per step, as a fraction of the smallest
 /// particle radius, before `check` warns: 2 % of the radius is the 1 %-of-diameter
 /// overlap that a contact is usually allowed, made in a single step.
 pub const MAX_BODY_STEP_OVER_RMIN: f64 = 0.02;
+
+/// Warnings for the modes a bed's closed contacts do not resolve: ω·dt above
+/// [`BED_FRACTION_OF_LIMIT`] of the integrator's single-contact limit.
+fn closed_contact_warnings(s: &scenario::Scenario, modes: &[ModeReport], dt: f64) -> Vec<String> {
+    let mut out = Vec::new();
+    for m in modes {
+        let w_dt = m.omega * dt;
+        let allowed = BED_FRACTION_OF_LIMIT * m.limit;
+        if w_dt <= allowed {
+            continue;
+        }
+        let symbol = match m.mode {
+            Mode::Normal => "ω_n",
+            Mode::Tangential => "ω_t",
+            Mode::Rolling => "ω_r",
+            Mode::Cohesive => "ω_c",
+        };
+        let mode = match m.mode {
+            Mode::Tangential if s.physics.spin => "tangential–rotational",
+            _ => m.mode.label(),
+        };
+        let fix = if allowed > 0.0 {
+            format!(
+                "use dt ≤ {:.2e} s (or time.dt: Stable(0.5))",
+                allowed / m.omega
+            )
+        } else {
+            format!(
+                "{:?} has no stable step for it at ζ = {:.2}: give restitution < 1 or use Verlet",
+                s.physics.integrator, m.damping_ratio
+            )
+        };
+        let where_ = format!("{mode} mode ({}, ζ {:.2}) is resolved at {symbol}·dt = {w_dt:.2}, above {:.2} ({BED_FRACTION_OF_LIMIT} × the limit {:.2} of {:?} for one contact)", m.pair, m.damping_ratio, allowed, m.limit, s.physics.integrator);
+        out.push(if s.physics.cohesion {
+            format!(
+                "time.dt: cohesion keeps contacts closed, and their {where_}: a cohesive bed then gains energy and \
+                 never settles (spins pumped to tens of rad/s); {fix}"
+            )
+        } else {
+            format!(
+                "time.dt: the contacts of a bed at rest stay closed, and their {where_}: a resting bed then never \
+                 comes to rest (speeds of 1e-4 to 1e-2 m/s persist and it slowly compacts; tests/stability_rest.rs) \
+                 and an FT4 BFE is far from its converged value (README, \"Speed against error\"); {fix}{}",
+                if s.physics.spin && m.mode == Mode::Tangential { " or switch spin off" } else { "" }
+            )
+        });
+    }
+    out
+}
 
 /// Smallest particle radius the scenario creates (fill or list), m.
 fn smallest_radius(loaded: &LoadedScenario) -> Option<f64> {
@@ -97,6 +138,8 @@ pub struct CheckReport {
     pub dt_over_t_col: Option<f64>,
     /// Number of particles (requested or in the restart file).
     pub particles: usize,
+    /// The active contact modes, their limits and which one limits the step.
+    pub modes: Vec<ModeReport>,
     /// Rough memory estimate, bytes.
     pub estimated_memory_bytes: u64,
     /// Warnings.
@@ -105,39 +148,85 @@ pub struct CheckReport {
     pub errors: Vec<String>,
 }
 
+/// The active modes as a text table: ω, period, damping ratio, the integrator's limit on
+/// ω·dt, the step it allows, ω·dt at the scenario's dt, and which one limits.
+pub fn mode_table(r: &CheckReport) -> String {
+    if r.modes.is_empty() {
+        return String::new();
+    }
+    let mut out = String::from(
+        "contact modes (stiffest pair of each; the limit is the integrator's largest ω·dt for one contact):\n",
+    );
+    out += &format!(
+        "  {:<16} {:>11} {:>11} {:>6} {:>6} {:>11} {:>7}  {}\n",
+        "mode", "ω (rad/s)", "period (s)", "ζ", "limit", "dt max (s)", "ω·dt", "pair"
+    );
+    for m in &r.modes {
+        out += &format!(
+            "  {:<16} {:>11.4e} {:>11.4e} {:>6.3} {:>6.3} {:>11.4e} {:>7.3}  {}{}\n",
+            m.mode.label(),
+            m.omega,
+            m.period,
+            m.damping_ratio,
+            m.limit,
+            m.dt_allowed,
+            m.omega * r.dt,
+            m.pair,
+            if m.limiting { "  <- limits" } else { "" }
+        );
+    }
+    out
+}
+
 /// Checks a loaded scenario.
 pub fn check(loaded: &LoadedScenario) -> CheckReport {
     let s = &loaded.scenario;
     let mut warnings = Vec::new();
     let mut errors = Vec::new();
-    let (particles, kinds) = match &s.particles {
-        ParticleSource::Fill(f) => (f.count, scenario::particle_kinds(s).unwrap_or_default()),
-        ParticleSource::List(l) => (l.len(), scenario::particle_kinds(s).unwrap_or_default()),
+    let (particles, sizes) = match &s.particles {
         ParticleSource::Restart(p) => match crate::app::read_restart(&loaded.resolve(p)) {
             Ok(r) => {
-                let mut kinds: Vec<(String, f64)> = Vec::new();
-                for q in &r.particles {
-                    match kinds.iter_mut().find(|(m, _)| *m == q.material) {
-                        Some(k) => k.1 = k.1.min(q.r),
-                        None => kinds.push((q.material.clone(), q.r)),
+                let sizes =
+                    stability::size_ranges(r.particles.iter().map(|q| (q.material.as_str(), q.r)));
+                for k in &sizes {
+                    if !s.materials.contains_key(&k.material) {
+                        errors.push(format!(
+                            "the restart file uses material {:?}, which the scenario does not define",
+                            k.material
+                        ));
                     }
                 }
-                for (m, _) in &kinds {
-                    if !s.materials.contains_key(m) {
-                        errors.push(format!("the restart file uses material {m:?}, which the scenario does not define"));
-                    }
-                }
-                kinds.retain(|(m, _)| s.materials.contains_key(m));
-                (r.particles.len(), kinds)
+                let known = sizes
+                    .into_iter()
+                    .filter(|k| s.materials.contains_key(&k.material))
+                    .collect();
+                (r.particles.len(), known)
             }
             Err(e) => {
                 errors.push(e.to_string());
                 (0, Vec::new())
             }
         },
+        ParticleSource::Fill(f) => (
+            f.count,
+            stability::scenario_size_ranges(s).unwrap_or_default(),
+        ),
+        ParticleSource::List(l) => (
+            l.len(),
+            stability::scenario_size_ranges(s).unwrap_or_default(),
+        ),
     };
+    let sizes: Vec<_> = sizes
+        .into_iter()
+        .filter(|k| s.materials.contains_key(&k.material))
+        .collect();
+    let kinds: Vec<(String, f64)> = sizes
+        .iter()
+        .map(|k| (k.material.clone(), k.r_min))
+        .collect();
     let t_col = scenario::shortest_collision_time_for(s, &kinds);
-    let dt = match scenario::time_step(s, t_col) {
+    let modes = stability::active_modes(s, &sizes);
+    let dt = match scenario::time_step(s, t_col, &modes) {
         Ok(dt) => dt,
         Err(e) => {
             errors.push(e.to_string());
@@ -162,38 +251,9 @@ pub fn check(loaded: &LoadedScenario) -> CheckReport {
         }
     }
     // Contacts that stay closed (cohesive ones, and those of any bed resting under
-    // gravity) must resolve their stiffest tangential mode, not only the collision.
+    // gravity) must resolve every mode, not only the collision.
     if (s.physics.cohesion || s.physics.gravity.is_some()) && dt > 0.0 {
-        if let Some(w_dt) = scenario::largest_tangential_step(s, &kinds, dt) {
-            let limit = match s.physics.integrator {
-                powdersim_systems::resources::Integrator::Gfx => MAX_COHESIVE_TANGENTIAL_STEP_GFX,
-                powdersim_systems::resources::Integrator::Verlet => {
-                    MAX_COHESIVE_TANGENTIAL_STEP_VERLET
-                }
-            };
-            let mode = if s.physics.spin {
-                "tangential–rotational"
-            } else {
-                "tangential"
-            };
-            if w_dt > limit && s.physics.cohesion {
-                warnings.push(format!(
-                    "time.dt: cohesion keeps contacts closed, and their {mode} mode is resolved at ω_t·dt = \
-                     {w_dt:.2}, above {limit} for this integrator: a cohesive bed then gains energy and never settles \
-                     (spins pumped to tens of rad/s); use dt ≤ {:.2e} s",
-                    dt * limit / w_dt
-                ));
-            } else if w_dt > limit {
-                warnings.push(format!(
-                    "time.dt: the contacts of a bed at rest stay closed, and their {mode} mode is resolved at \
-                     ω_t·dt = {w_dt:.2}, above {limit} for this integrator: a resting bed then never comes to rest \
-                     (speeds of 1e-4 to 1e-2 m/s persist and it slowly compacts; tests/stability_rest.rs) and an \
-                     FT4 BFE is far from its converged value (README, \"Speed against error\"); use dt ≤ {:.2e} s{}",
-                    dt * limit / w_dt,
-                    if s.physics.spin { " or switch spin off" } else { "" }
-                ));
-            }
-        }
+        warnings.extend(closed_contact_warnings(s, &modes, dt));
     }
     if let Some(rmin) = smallest_radius(loaded) {
         for (i, w) in s.walls.iter().enumerate() {
@@ -235,6 +295,7 @@ pub fn check(loaded: &LoadedScenario) -> CheckReport {
         dt,
         dt_over_t_col: ratio,
         particles,
+        modes,
         estimated_memory_bytes: (particles as u64) * 1500 + (16 << 20),
         warnings,
         errors,

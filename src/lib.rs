@@ -21,6 +21,7 @@ pub mod restart_file;
 pub mod run;
 pub mod scenario;
 pub mod simulation;
+pub mod stability;
 pub mod study;
 pub mod sweep;
 pub mod workers;

@@ -314,6 +314,7 @@ fn real_main(cli: Cli) -> anyhow::Result<ExitCode> {
                     }
                     _ => println!("dt {:.4e} s (collision time unknown)", r.dt),
                 }
+                print!("{}", powdersim::check::mode_table(&r));
                 println!(
                     "estimated memory {:.1} MiB",
                     r.estimated_memory_bytes as f64 / 1048576.0

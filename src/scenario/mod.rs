@@ -140,6 +140,10 @@ pub fn validate(s: &Scenario) -> Vec<String> {
         DtSpec::CollisionFraction(k) if !(k.is_finite() && k >= 1.0) => out.push(format!(
             "time.dt: CollisionFraction({k}) must be ≥ 1 (dt = t_col / k; 50 is a safe value)"
         )),
+        DtSpec::Stable(f) if !(f.is_finite() && f > 0.0 && f <= 1.0) => out.push(format!(
+            "time.dt: Stable({f}) must have a safety factor in (0, 1] (dt = safety × the stable step of the \
+             stiffest contact mode; Stable(0.5) keeps a resting bed at rest)"
+        )),
         _ => {}
     }
     if !(s.neighbour.skin_over_rmin.is_finite() && s.neighbour.skin_over_rmin > 0.0) {
@@ -285,28 +289,6 @@ pub fn particle_kinds(s: &Scenario) -> Option<Vec<(String, f64)>> {
     }
 }
 
-/// The largest ω_t dt over the particle kinds that can touch each other, where ω_t is
-/// the stiffest tangential (and, with spin, rotational) contact mode
-/// ([`powdersim_systems::contact::lsd::tangential_frequency`]).
-pub fn largest_tangential_step(s: &Scenario, sizes: &[(String, f64)], dt: f64) -> Option<f64> {
-    let mass = |m: &str, r: f64| sphere_mass(s, m, r);
-    let mut best: Option<f64> = None;
-    for (ma, ra) in sizes {
-        for (mb, rb) in sizes {
-            let (pa, pb) = (s.materials.get(ma)?, s.materials.get(mb)?);
-            let kt = 0.5 * (pa.kn * pa.kt_over_kn + pb.kn * pb.kt_over_kn);
-            let w = powdersim_systems::contact::lsd::tangential_frequency(
-                kt,
-                mass(ma, *ra),
-                mass(mb, *rb),
-                s.physics.spin,
-            );
-            best = Some(best.map_or(w * dt, |b: f64| b.max(w * dt)));
-        }
-    }
-    best
-}
-
 /// As [`shortest_collision_time`] for given (material, smallest radius) particle kinds.
 pub fn shortest_collision_time_for(s: &Scenario, sizes: &[(String, f64)]) -> Option<f64> {
     let materials: Vec<(String, powdersim_systems::material::MaterialProps)> = s
@@ -340,12 +322,34 @@ fn sphere_mass(s: &Scenario, m: &str, r: f64) -> f64 {
     s.materials[m].density * 4.0 / 3.0 * std::f64::consts::PI * r.powi(3)
 }
 
-/// The time step the scenario asks for, given the shortest collision time.
-pub fn time_step(s: &Scenario, t_col: Option<f64>) -> Result<f64, ScenarioError> {
+/// The time step the scenario asks for, given the shortest collision time and the
+/// active contact modes of its particles ([`crate::stability::active_modes`]).
+pub fn time_step(
+    s: &Scenario,
+    t_col: Option<f64>,
+    modes: &[crate::stability::ModeReport],
+) -> Result<f64, ScenarioError> {
     match s.time.dt {
         DtSpec::Fixed(dt) => Ok(dt),
         DtSpec::CollisionFraction(k) => t_col.map(|t| t / k).ok_or_else(|| {
             ScenarioError("time.dt: CollisionFraction needs particle sizes; with a Restart source give Fixed(dt)".into())
         }),
+        DtSpec::Stable(safety) => match crate::stability::stable_step(modes, safety) {
+            Some(dt) if dt > 0.0 => Ok(dt),
+            Some(_) => {
+                let m = modes.iter().find(|m| m.limiting).map_or("a", |m| m.mode.label());
+                Err(ScenarioError(format!(
+                    "time.dt: Stable({safety}): the {m} mode has no stable step under {:?} (gfx gains energy on an \
+                     undamped spring at every dt: give the materials restitution < 1, or use integrator Verlet, \
+                     or Fixed(dt))",
+                    s.physics.integrator
+                )))
+            }
+            None => Err(ScenarioError(
+                "time.dt: Stable needs particle sizes and materials; with a Restart source whose particles are not \
+                 found give Fixed(dt)"
+                    .into(),
+            )),
+        },
     }
 }

@@ -189,6 +189,10 @@ pub enum DtSpec {
     Fixed(f64),
     /// dt = (shortest collision time) / k.
     CollisionFraction(f64),
+    /// dt = safety × the smallest (integrator limit / ω) over the active contact modes
+    /// (normal, tangential, EPSD rolling, cohesive); safety in (0, 1], 0.5 for a bed at
+    /// rest (`powdersim check` prints the modes).
+    Stable(f64),
 }
 
 /// Time control.
