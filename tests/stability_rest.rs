@@ -26,7 +26,7 @@ struct Rest {
 
 /// Pours 60 spheres (r 0.7–0.9 mm) into a 7 mm cylinder, settles them for up to
 /// `settle_time`, then steps `steps` more with gfx at `dt`.
-fn resting_bed(dt: f64, spin: bool, steps: u32, settle_time: f64) -> Rest {
+fn resting_bed(dt: DtSpec, spin: bool, steps: u32, settle_time: f64) -> Rest {
     let m = material(2500.0, 1e5, 0.3, 0.75);
     let cylinder = WallSpec {
         name: "cylinder".into(),
@@ -48,7 +48,7 @@ fn resting_bed(dt: f64, spin: bool, steps: u32, settle_time: f64) -> Rest {
         vec![plane(Vec3::ZERO, Vec3::Z), cylinder],
         Some(Vec3::new(0.0, 0.0, -9.81)),
         Integrator::Gfx,
-        DtSpec::Fixed(dt),
+        dt,
     );
     s.physics.spin = spin;
     let settle = SettleSpec {
@@ -102,7 +102,7 @@ fn resting_bed(dt: f64, spin: bool, steps: u32, settle_time: f64) -> Rest {
     }
     let drift = com(&mut sim) - c0;
     println!(
-        "dt {dt:.1e} s, spin {spin}: settled by {ended} after {t_settle:.3} s (mean KE {ke:.2e} J); \
+        "dt {dt:?}, spin {spin}: settled by {ended} after {t_settle:.3} s (mean KE {ke:.2e} J); \
          over {steps} steps the largest speed is {vmax:.3e} m/s, the centre of mass moved {drift:?} m"
     );
     assert_eq!(
@@ -125,13 +125,13 @@ fn warns_about_resting_contacts(w: &[String]) -> bool {
 
 #[test]
 fn a_resting_bed_does_not_creep_over_a_million_steps() {
-    // Spin off, dt = 2e-6 s: ω_t·dt = 0.47 for the smallest pair, below the 0.55 limit.
+    // Spin off, dt = 2e-6 s: ω_t·dt = 0.47 for the smallest pair, below half its limit (0.70).
     // Round-off level: a centre at |x| ≤ L = 0.03 m is known to an ulp, L·2⁻⁵² =
     // 6.7e-18 m; a contact whose overlap is off by an ulp rings at ω_n = sqrt(2 kn / m)
     // = 2.4e5 rad/s (r 0.7 mm) with a speed of ω_n·ulp = 1.6e-12 m/s. The largest speed
     // must stay below ten times that, and the centre of mass must not move by more than
     // that speed for the whole 2 s: 3e-12 m. Measured: 1.8e-13 m/s and 1.3e-16 m.
-    let r = resting_bed(DEFAULT_DT, false, 1_000_000, 0.4);
+    let r = resting_bed(DtSpec::Fixed(DEFAULT_DT), false, 1_000_000, 0.4);
     let (m_min, ulp) = (
         2500.0 * 4.0 / 3.0 * std::f64::consts::PI * 0.7e-3f64.powi(3),
         0.03 * f64::EPSILON,
@@ -155,9 +155,10 @@ fn a_resting_bed_with_spin_needs_the_tangential_step_that_check_asks_for() {
     // With spin the stiffest closed-contact mode is √3.5 times faster: at dt = 2e-6 s
     // ω_t·dt = 0.88 and the bed never comes to rest (measured over 1e6 steps: speeds
     // 2e-4 to 3e-2 m/s, the centre of mass sinking 61 µm as the bed compacts); `check`
-    // warns. At the dt it advises (0.55/0.88 of it) the bed holds still; what moves is
-    // a sphere rolling freely along the floor (μr = 0), so only the height is asserted.
-    let coarse = resting_bed(DEFAULT_DT, true, 100_000, 0.4);
+    // warns. At the dt it advises, time.dt: Stable(0.5) (1.2095e-6 s: half the pair's
+    // tangential limit 1.068/ω_t, ω_t·dt 0.53), the bed holds still; what moves is a
+    // sphere rolling freely along the floor (μr = 0), so only the height is asserted.
+    let coarse = resting_bed(DtSpec::Fixed(DEFAULT_DT), true, 100_000, 0.4);
     assert!(
         warns_about_resting_contacts(&coarse.warnings),
         "{:?}",
@@ -168,7 +169,7 @@ fn a_resting_bed_with_spin_needs_the_tangential_step_that_check_asks_for() {
         "the bed was expected to compact: {:?}",
         coarse.drift
     );
-    let fine = resting_bed(1.2e-6, true, 100_000, 0.4);
+    let fine = resting_bed(DtSpec::Stable(0.5), true, 100_000, 0.4);
     assert!(
         !warns_about_resting_contacts(&fine.warnings),
         "{:?}",

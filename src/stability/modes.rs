@@ -113,7 +113,7 @@ mod tests {
     #[test]
     fn tangential_mode_with_and_without_spin() {
         let i = sphere_inertia(M, R);
-        assert!(close(i, 4.1887902047863905e-12));
+        assert!((i - 4.188_790_204_786_39e-12).abs() < 1e-26);
         let s = (M, R, i);
         let wall = (f64::INFINITY, f64::INFINITY, f64::INFINITY);
         // equal spheres with spin: 7 kt/m → sqrt(7e5/1.047198e-5) = 2.585441e5
