@@ -28,13 +28,13 @@ struct Rest {
 
 /// Pours 60 spheres (r 0.7–0.9 mm) into a 7 mm cylinder, settles them for up to
 /// `settle_time`, then steps `steps` more with gfx at `dt`.
-fn resting_bed(dt: f64, spin: bool, steps: u32, settle_time: f64) -> Rest {
+fn resting_bed(dt: DtSpec, spin: bool, steps: u32, settle_time: f64) -> Rest {
     resting_bed_with(dt, spin, steps, settle_time, None)
 }
 
 /// [`resting_bed`] with rolling resistance μr = 0.2 by `rolling` when given.
 fn resting_bed_with(
-    dt: f64,
+    dt: DtSpec,
     spin: bool,
     steps: u32,
     settle_time: f64,
@@ -62,7 +62,7 @@ fn resting_bed_with(
         vec![plane(Vec3::ZERO, Vec3::Z), cylinder],
         Some(Vec3::new(0.0, 0.0, -9.81)),
         Integrator::Gfx,
-        DtSpec::Fixed(dt),
+        dt,
     );
     s.physics.spin = spin;
     if let Some(model) = rolling {
@@ -121,7 +121,7 @@ fn resting_bed_with(
     let drift = com(&mut sim) - c0;
     let kinetic_energy = sim.mean_kinetic_energy();
     println!(
-        "dt {dt:.1e} s, spin {spin}: settled by {ended} after {t_settle:.3} s (mean KE {ke:.2e} J); \
+        "dt {dt:?}, spin {spin}: settled by {ended} after {t_settle:.3} s (mean KE {ke:.2e} J); \
          over {steps} steps the largest speed is {vmax:.3e} m/s, the centre of mass moved {drift:?} m, \
          mean kinetic energy at the end {kinetic_energy:.3e} J"
     );
@@ -146,13 +146,13 @@ fn warns_about_resting_contacts(w: &[String]) -> bool {
 
 #[test]
 fn a_resting_bed_does_not_creep_over_a_million_steps() {
-    // Spin off, dt = 2e-6 s: ω_t·dt = 0.47 for the smallest pair, below the 0.55 limit.
+    // Spin off, dt = 2e-6 s: ω_t·dt = 0.47 for the smallest pair, below half its limit (0.70).
     // Round-off level: a centre at |x| ≤ L = 0.03 m is known to an ulp, L·2⁻⁵² =
     // 6.7e-18 m; a contact whose overlap is off by an ulp rings at ω_n = sqrt(2 kn / m)
     // = 2.4e5 rad/s (r 0.7 mm) with a speed of ω_n·ulp = 1.6e-12 m/s. The largest speed
     // must stay below ten times that, and the centre of mass must not move by more than
     // that speed for the whole 2 s: 3e-12 m. Measured: 1.8e-13 m/s and 1.3e-16 m.
-    let r = resting_bed(DEFAULT_DT, false, 1_000_000, 0.4);
+    let r = resting_bed(DtSpec::Fixed(DEFAULT_DT), false, 1_000_000, 0.4);
     let (m_min, ulp) = (
         2500.0 * 4.0 / 3.0 * std::f64::consts::PI * 0.7e-3f64.powi(3),
         0.03 * f64::EPSILON,
@@ -176,9 +176,10 @@ fn a_resting_bed_with_spin_needs_the_tangential_step_that_check_asks_for() {
     // With spin the stiffest closed-contact mode is √3.5 times faster: at dt = 2e-6 s
     // ω_t·dt = 0.88 and the bed never comes to rest (measured over 1e6 steps: speeds
     // 2e-4 to 3e-2 m/s, the centre of mass sinking 61 µm as the bed compacts); `check`
-    // warns. At the dt it advises (0.55/0.88 of it) the bed holds still; what moves is
-    // a sphere rolling freely along the floor (μr = 0), so only the height is asserted.
-    let coarse = resting_bed(DEFAULT_DT, true, 100_000, 0.4);
+    // warns. At the dt it advises, time.dt: Stable(0.5) (1.2095e-6 s: half the pair's
+    // tangential limit 1.068/ω_t, ω_t·dt 0.53), the bed holds still; what moves is a
+    // sphere rolling freely along the floor (μr = 0), so only the height is asserted.
+    let coarse = resting_bed(DtSpec::Fixed(DEFAULT_DT), true, 100_000, 0.4);
     assert!(
         warns_about_resting_contacts(&coarse.warnings),
         "{:?}",
@@ -189,7 +190,7 @@ fn a_resting_bed_with_spin_needs_the_tangential_step_that_check_asks_for() {
         "the bed was expected to compact: {:?}",
         coarse.drift
     );
-    let fine = resting_bed(1.2e-6, true, 100_000, 0.4);
+    let fine = resting_bed(DtSpec::Stable(0.5), true, 100_000, 0.4);
     assert!(
         !warns_about_resting_contacts(&fine.warnings),
         "{:?}",
@@ -201,11 +202,11 @@ fn a_resting_bed_with_spin_needs_the_tangential_step_that_check_asks_for() {
 #[test]
 fn a_resting_bed_with_epsd_rolling_comes_to_rest() {
     // Spin on and EPSD rolling resistance (μr 0.2, ηr 0.3): at a dt that resolves the
-    // tangential–rotational mode (1.2e-6 s, ω_t·dt = 0.53) the kinetic energy decays to
+    // tangential–rotational mode (Stable(0.5), 1.21e-6 s) the kinetic energy decays to
     // round-off; at the thesis's 2e-6 s (0.88) the figure is printed.
     let epsd = Some(RollingModel::Epsd(EpsdParams::default()));
-    let fine = resting_bed_with(1.2e-6, true, 200_000, 0.4, epsd);
-    let coarse = resting_bed_with(DEFAULT_DT, true, 200_000, 0.4, epsd);
+    let fine = resting_bed_with(DtSpec::Stable(0.5), true, 200_000, 0.4, epsd);
+    let coarse = resting_bed_with(DtSpec::Fixed(DEFAULT_DT), true, 200_000, 0.4, epsd);
     println!(
         "EPSD bed: mean kinetic energy {:.3e} J at dt 1.2e-6 s, {:.3e} J at 2e-6 s",
         fine.kinetic_energy, coarse.kinetic_energy
