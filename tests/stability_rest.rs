@@ -203,12 +203,14 @@ fn a_resting_bed_with_spin_needs_the_tangential_step_that_check_asks_for() {
 fn a_resting_bed_with_epsd_rolling_comes_to_rest() {
     // Spin on and EPSD rolling resistance (μr 0.2, ηr 0.3): at a dt that resolves the
     // tangential–rotational mode (Stable(0.5), 1.21e-6 s) the kinetic energy decays to
-    // round-off; at the thesis's 2e-6 s (0.88) the figure is printed.
+    // round-off (measured 2.6e-36 J per particle, drift 1e-12 m over 2e5 steps); at the
+    // thesis's 2e-6 s (ω_t·dt 0.88) the figure is printed (measured 4.4e-14 J, speeds
+    // up to 3.4e-2 m/s, the bed sinking 29 µm over the 2e5 steps).
     let epsd = Some(RollingModel::Epsd(EpsdParams::default()));
     let fine = resting_bed_with(DtSpec::Stable(0.5), true, 200_000, 0.4, epsd);
     let coarse = resting_bed_with(DtSpec::Fixed(DEFAULT_DT), true, 200_000, 0.4, epsd);
     println!(
-        "EPSD bed: mean kinetic energy {:.3e} J at dt 1.2e-6 s, {:.3e} J at 2e-6 s",
+        "EPSD bed: mean kinetic energy {:.3e} J at Stable(0.5) (1.21e-6 s), {:.3e} J at 2e-6 s",
         fine.kinetic_energy, coarse.kinetic_energy
     );
     assert!(fine.kinetic_energy < 1e-25, "{:.3e} J", fine.kinetic_energy);
