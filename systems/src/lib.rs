@@ -4,6 +4,7 @@
 //! (contact laws, integrators, geometry kernels) and the systems that apply them.
 //! Everything is SI inside (metres, seconds, kilograms, newtons).
 
+pub mod bed;
 pub mod checks;
 pub mod components;
 pub mod contact;
@@ -21,6 +22,7 @@ pub mod restart;
 #[cfg(test)]
 mod restart_tests;
 pub mod sets;
+pub mod settle;
 pub mod stats;
 pub mod store;
 pub mod timing;

@@ -2,6 +2,7 @@
 //!
 //! Pure functions on plain data, SI units inside; mJ and mm only when reporting.
 
+pub mod arrival;
 pub mod cycles;
 pub mod energy;
 pub mod experiment;
