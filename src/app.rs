@@ -131,6 +131,8 @@ pub fn build(loaded: &LoadedScenario) -> Result<BuiltApp, ScenarioError> {
                 blade: body as u16,
                 interval: t.sample_interval,
                 programme: crate::ft4_report::blade_programme(&s.walls[i].motion),
+                vessel_area: powdersim_systems::bed::cross_section_area(t.vessel_diameter),
+                floor: crate::ft4_report::FLOOR,
             });
         }
     }

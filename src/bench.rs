@@ -150,6 +150,7 @@ pub fn bench_scenario(n: usize, seed: u64, blade: bool) -> Scenario {
                 max_time: 0.5,
                 min_time: 0.15,
                 check_interval: 0.005,
+                ..Default::default()
             },
             split_height: None,
         }),

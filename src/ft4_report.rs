@@ -2,10 +2,14 @@
 //! the flow energies for summary.json, in mm, N, mN·m and mJ (SI inside). A programme's
 //! runs report the energy of every test traverse (`cycles`), BFE from the designated
 //! downward test, SE from the first upward one, and SI / FRI where there are enough cycles.
-//! The plots are drawn by src/ft4_plots.rs.
+//! The bed is measured by its robust surface (penetration depths, bed height, CBD), with
+//! its packing and its state when the blade arrived. The plots are drawn by
+//! src/ft4_plots.rs.
 
 use crate::ft4_experiment::Experiment;
 use crate::io::write_atomic;
+use powdersim_systems::bed::{cross_section_area, BedState};
+use powdersim_systems::ft4::arrival::Arrival;
 use powdersim_systems::ft4::cycles::{
     cycle_energies, flow_rate_index, stability_index, CycleEnergy,
 };
@@ -100,9 +104,29 @@ pub struct Ft4Report {
     pub se_mJ_per_g: Option<f64>,
     /// Bed mass, g.
     pub bed_mass_g: f64,
-    /// Bed height at the start of the test, mm.
+    /// Bed height at the start of the test: the robust surface, as `bed_surface_mm`, mm.
     pub bed_height_mm: f64,
-    /// Conditioned bulk density, g/ml.
+    /// Bed surface at the start of the test: the mean over columns 1.5 largest
+    /// diameters wide of the highest particle top in each, mm.
+    pub bed_surface_mm: f64,
+    /// Highest particle top at the start of the test (the old bed height), mm.
+    pub bed_top_max_mm: f64,
+    /// Packing fraction of the bed below its surface at the start of the test.
+    pub bed_packing_fraction: f64,
+    /// Packing fraction when the blade arrived (the last sample before it first touched
+    /// particles).
+    pub bed_packing_at_blade_arrival: Option<f64>,
+    /// Bed surface when the blade arrived, mm.
+    pub bed_surface_at_blade_arrival_mm: Option<f64>,
+    /// Mean particle speed when the blade arrived (residual motion), m/s.
+    pub bed_mean_speed_at_blade_arrival_m_per_s: Option<f64>,
+    /// Largest particle speed when the blade arrived, m/s.
+    pub bed_max_speed_at_blade_arrival_m_per_s: Option<f64>,
+    /// Time of the arrival sample, s.
+    pub blade_arrival_time_s: Option<f64>,
+    /// Height of the blade's lowest point at the arrival sample, mm.
+    pub blade_height_at_arrival_mm: Option<f64>,
+    /// Conditioned bulk density: bed mass over the vessel volume below the surface, g/ml.
     pub cbd_g_per_ml: f64,
     /// Time-averaged axial force over the BFE downward traverse, N.
     pub mean_axial_force_N: Option<f64>,
@@ -124,25 +148,68 @@ pub struct Ft4Report {
     pub plots: Option<String>,
 }
 
-/// Computes the report and writes `out/ft4.csv`.
+/// Height of the FT4 vessel's floor, m: bed heights, blade heights and the CBD are
+/// measured from z = 0 (every FT4 scenario puts its floor there).
+pub const FLOOR: f64 = 0.0;
+
+/// The bed of an FT4 test, SI units.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Ft4Bed {
+    /// Bed mass, kg.
+    pub mass: f64,
+    /// Robust surface ([`powdersim_systems::bed::bed_surface`]) at the start of the test, m.
+    pub surface: f64,
+    /// Highest particle top at the start of the test, m.
+    pub top_max: f64,
+    /// Packing fraction below the surface at the start of the test.
+    pub packing: f64,
+    /// The bed when the blade arrived, if it did.
+    pub arrival: Option<Arrival>,
+}
+
+impl Ft4Bed {
+    /// The bed of `mass` kg in the state `state` (None: an empty bed), with the arrival.
+    pub fn new(mass: f64, state: Option<BedState>, arrival: Option<Arrival>) -> Self {
+        let s = state.unwrap_or_default();
+        Ft4Bed {
+            mass,
+            surface: s.surface,
+            top_max: s.top_max,
+            packing: s.packing,
+            arrival,
+        }
+    }
+}
+
+/// Computes the report and writes `out/ft4.csv`; depths are measured from `bed.surface`.
 pub fn write_report(
     series: Ft4Series,
-    bed_mass: f64,
-    bed_height: f64,
+    bed: &Ft4Bed,
     vessel_diameter: f64,
     helix_angle: f64,
     experiment: Option<&Experiment>,
     out: &Path,
 ) -> anyhow::Result<Ft4Report> {
     let samples = series.samples;
-    let area = std::f64::consts::PI * 0.25 * vessel_diameter * vessel_diameter;
+    let (bed_mass, bed_height) = (bed.mass, bed.surface - FLOOR);
+    let area = cross_section_area(vessel_diameter);
+    let arrival = |f: fn(&Arrival) -> f64| bed.arrival.as_ref().map(f);
     let mut report = Ft4Report {
         bfe_mJ: None,
         bfe_thesis_formula_mJ: None,
         upward_energy_mJ: None,
         se_mJ_per_g: None,
         bed_mass_g: 1e3 * bed_mass,
-        bed_height_mm: 1e3 * bed_height,
+        bed_height_mm: 1e3 * bed.surface,
+        bed_surface_mm: 1e3 * bed.surface,
+        bed_top_max_mm: 1e3 * bed.top_max,
+        bed_packing_fraction: bed.packing,
+        bed_packing_at_blade_arrival: arrival(|a| a.bed.packing),
+        bed_surface_at_blade_arrival_mm: arrival(|a| 1e3 * a.bed.surface),
+        bed_mean_speed_at_blade_arrival_m_per_s: arrival(|a| a.bed.mean_speed),
+        bed_max_speed_at_blade_arrival_m_per_s: arrival(|a| a.bed.max_speed),
+        blade_arrival_time_s: arrival(|a| a.time),
+        blade_height_at_arrival_mm: arrival(|a| 1e3 * a.blade_height),
         cbd_g_per_ml: if bed_height > 0.0 {
             1e-3 * bed_mass / (area * bed_height)
         } else {
@@ -201,7 +268,7 @@ pub fn write_report(
             "{:.6},{:.4},{:.4},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{:.6},{:.6e},{:.6e},{:.6e},{},{},{:?}\n",
             s.time,
             1e3 * s.height,
-            1e3 * (bed_height - s.height),
+            1e3 * (bed.surface - s.height),
             s.axial_force,
             s.force.x,
             s.force.y,
@@ -218,8 +285,31 @@ pub fn write_report(
         ));
     }
     write_atomic(&out.join("ft4.csv"), csv.as_bytes())?;
-    report.plots = crate::ft4_plots::write_plots_or_warn(samples, bed_height, experiment, out);
+    report.plots = crate::ft4_plots::write_plots_or_warn(samples, bed.surface, experiment, out);
     Ok(report)
+}
+
+/// The console line on the bed: its surface (and the highest top), packing, and its
+/// packing and residual motion when the blade arrived.
+pub fn bed_line(r: &Ft4Report) -> String {
+    let mut line = format!(
+        "FT4 bed: surface {:.2} mm (highest top {:.2} mm), packing {:.3}",
+        r.bed_surface_mm, r.bed_top_max_mm, r.bed_packing_fraction
+    );
+    match (
+        r.bed_packing_at_blade_arrival,
+        r.bed_surface_at_blade_arrival_mm,
+        r.bed_mean_speed_at_blade_arrival_m_per_s,
+        r.bed_max_speed_at_blade_arrival_m_per_s,
+    ) {
+        (Some(p), Some(h), Some(v), Some(vmax)) => line.push_str(&format!(
+            "; when the blade arrived: packing {p:.3}, surface {h:.2} mm, particle speed mean {:.3} mm/s, max {:.3} mm/s",
+            1e3 * v,
+            1e3 * vmax
+        )),
+        _ => line.push_str("; the blade never touched the bed"),
+    }
+    line
 }
 
 /// Fills BFE (the designated or first downward test), SE (the first upward test over the

@@ -242,10 +242,14 @@ fn real_main(cli: Cli) -> anyhow::Result<ExitCode> {
                 s.particles_lost,
                 100.0 * s.max_overlap_ratio
             );
+            if let Some(f) = &s.fill {
+                println!("{}", powdersim::run::fill_line(f));
+            }
             if let Some(f) = &s.ft4 {
                 if let (Some(bfe), Some(thesis)) = (f.bfe_mJ, f.bfe_thesis_formula_mJ) {
                     println!("FT4: BFE = {bfe:.1} mJ (thesis eq. 3.8 formula: {thesis:.1} mJ), bed {:.2} g, CBD {:.3} g/ml", f.bed_mass_g, f.cbd_g_per_ml);
                 }
+                println!("{}", powdersim::ft4_report::bed_line(f));
                 if let Some(se) = f.se_mJ_per_g {
                     println!("FT4: SE = {se:.2} mJ/g");
                 }

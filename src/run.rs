@@ -1,12 +1,15 @@
 //! The run driver: fill and settle, split, the main run with a progress bar, log and
 //! timing files, restart files on cadence, at the end and on Ctrl-C, and summary.json.
 
+use crate::ft4_report::FLOOR;
 use crate::io::write_atomic;
 use crate::outputs::RunOutputs;
 use crate::scenario::{LoadedScenario, ParticleSource};
 use bevy_ecs::prelude::*;
 use powdersim_plugins::EnabledPlugins;
+use powdersim_systems::bed::cross_section_area;
 use powdersim_systems::components::Particle;
+use powdersim_systems::ft4::arrival::BladeArrival;
 use powdersim_systems::neighbour::system::ContactLists;
 use powdersim_systems::output::OutputError;
 use powdersim_systems::resources::{Counters, Integrator, PhysicsSettings, Priming, SimTime};
@@ -36,20 +39,45 @@ pub struct RunOptions {
 /// What ended the fill's settling.
 #[derive(Clone, Debug, Serialize, PartialEq)]
 pub struct FillReport {
-    /// "kinetic_energy" or "max_time".
+    /// "kinetic_energy", "kinetic_energy+compaction" (both criteria of
+    /// `particles.settle` with `compaction_rate`), "max_time" or "interrupted".
     pub ended_by: String,
     /// Settling time, s.
     pub settle_time: f64,
     /// Mean kinetic energy per particle at the end, J.
     pub mean_kinetic_energy: f64,
+    /// Compaction rate over the last compaction window at the end (the surface's speed
+    /// over the bed's depth), 1/s (None without the compaction criterion).
+    pub compaction_rate: Option<f64>,
     /// Particles removed by the split.
     pub removed_by_split: usize,
     /// Particles after the split.
     pub particles: usize,
     /// Height of the highest particle top after the split, m.
     pub bed_top: f64,
+    /// Bed surface after the split (mean over columns of the highest top), m.
+    pub bed_surface: Option<f64>,
     /// The restart file written after the fill.
     pub restart: String,
+}
+
+/// The console line on the fill: what ended its settle, when, and the bed it left.
+pub fn fill_line(f: &FillReport) -> String {
+    let rate = f
+        .compaction_rate
+        .map(|r| format!(", compacting {:.2} %/s", 1e2 * r))
+        .unwrap_or_default();
+    let surface = f
+        .bed_surface
+        .map(|h| format!(", bed surface {:.2} mm", 1e3 * h))
+        .unwrap_or_default();
+    format!(
+        "fill: settle ended by {} after {:.3} s (mean KE {:.2e} J{rate}){surface}, highest top {:.2} mm",
+        f.ended_by,
+        f.settle_time,
+        f.mean_kinetic_energy,
+        1e3 * f.bed_top
+    )
 }
 
 /// summary.json.
@@ -131,7 +159,7 @@ pub fn run(loaded: LoadedScenario, opts: &RunOptions) -> anyhow::Result<Summary>
         }
         sim.world()
             .insert_resource(powdersim_systems::walls::stage::HoldKinematics(true));
-        let (ended_by, settle_time, ke) = sim.settle(&f.settle, opts);
+        let settled = sim.settle(&f.settle, opts);
         sim.world()
             .insert_resource(powdersim_systems::walls::stage::HoldKinematics(false));
         let removed = f.split_height.map(|h| sim.split(h)).unwrap_or(0);
@@ -153,7 +181,7 @@ pub fn run(loaded: LoadedScenario, opts: &RunOptions) -> anyhow::Result<Summary>
         sim.world().resource_mut::<Priming>().0 = false;
         sim.write_restart(&path)?;
         let particles = sim.particle_count();
-        let bed_top = sim.bed_top();
+        let (bed_top, bed_surface) = (sim.bed_top(), sim.bed_surface());
         // tools that enter onto the settled bed (a blade lowered from above)
         let pending = std::mem::take(&mut sim.built.pending_walls);
         let physics = *sim.world().resource::<PhysicsSettings>();
@@ -162,15 +190,21 @@ pub fn run(loaded: LoadedScenario, opts: &RunOptions) -> anyhow::Result<Summary>
             crate::app::spawn_wall(sim.world(), &loaded, i, body, &physics, dt)?;
         }
         sim.world().resource_mut::<ContactLists>().dirty = true;
-        fill = Some(FillReport {
-            ended_by,
-            settle_time,
-            mean_kinetic_energy: ke,
+        let report = FillReport {
+            ended_by: settled.ended_by.name().into(),
+            settle_time: settled.time,
+            mean_kinetic_energy: settled.mean_kinetic_energy,
+            compaction_rate: settled.compaction_rate,
             removed_by_split: removed,
             particles,
             bed_top,
+            bed_surface,
             restart: path.display().to_string(),
-        });
+        };
+        if opts.progress {
+            println!("{}", fill_line(&report));
+        }
+        fill = Some(report);
     } else if !sim.built.from_restart
         && sim.world().resource::<PhysicsSettings>().integrator == Integrator::Verlet
     {
@@ -187,7 +221,14 @@ pub fn run(loaded: LoadedScenario, opts: &RunOptions) -> anyhow::Result<Summary>
         s.labels.clear();
         s.next = 0.0;
     }
-    let (mut bed_mass, mut bed_height) = (sim.particle_mass(), sim.bed_top());
+    if let Some(mut a) = sim.world().get_resource_mut::<BladeArrival>() {
+        a.reset();
+    }
+    let area = match &scenario.tester {
+        Some(crate::scenario::TesterSpec::Ft4(t)) => cross_section_area(t.vessel_diameter),
+        _ => 0.0,
+    };
+    let (mut bed_mass, mut bed_state) = (sim.particle_mass(), sim.bed_state(area, FLOOR));
     // splits a programme asks for (after conditioning), in time order
     let mut splits: std::collections::VecDeque<(f64, f64)> = sim
         .world()
@@ -238,7 +279,7 @@ pub fn run(loaded: LoadedScenario, opts: &RunOptions) -> anyhow::Result<Summary>
             {
                 let (_, h) = splits.pop_front().unwrap_or_default();
                 sim.split(h);
-                (bed_mass, bed_height) = (sim.particle_mass(), sim.bed_top());
+                (bed_mass, bed_state) = (sim.particle_mass(), sim.bed_state(area, FLOOR));
                 n_now = sim.particle_count();
             }
             if steps.is_multiple_of(256) {
@@ -324,10 +365,10 @@ pub fn run(loaded: LoadedScenario, opts: &RunOptions) -> anyhow::Result<Summary>
             let helix = series
                 .programme
                 .map_or(5f64.to_radians(), |p| p.helix_angle);
+            let arrival = w.get_resource::<BladeArrival>().and_then(|a| a.arrival);
             Some(crate::ft4_report::write_report(
                 series,
-                bed_mass,
-                bed_height,
+                &crate::ft4_report::Ft4Bed::new(bed_mass, bed_state, arrival),
                 t.vessel_diameter,
                 helix,
                 experiment.as_ref(),
@@ -390,7 +431,7 @@ impl LogWriter {
         let mut file = std::io::BufWriter::new(f);
         writeln!(
             file,
-            "time_s,particles,particles_lost,contacts,mean_overlap_over_diameter,max_overlap_over_diameter,mean_speed_m_s,mean_spin_rad_s,kinetic_energy_J"
+            "time_s,particles,particles_lost,contacts,mean_overlap_over_diameter,max_overlap_over_diameter,mean_speed_m_s,mean_spin_rad_s,kinetic_energy_J,bed_surface_m"
         )?;
         Ok(LogWriter {
             file,
@@ -403,7 +444,7 @@ impl LogWriter {
         for r in rows {
             writeln!(
                 self.file,
-                "{:.6},{},{},{},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e}",
+                "{:.6},{},{},{},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e}",
                 r.time,
                 r.particles,
                 r.particles_lost,
@@ -412,7 +453,8 @@ impl LogWriter {
                 r.max_overlap_ratio,
                 r.mean_speed,
                 r.mean_spin,
-                r.kinetic_energy
+                r.kinetic_energy,
+                r.bed_surface
             )
             .map_err(|e| {
                 anyhow::anyhow!("{}: write failed: {e} (disk full?)", self.path.display())

@@ -1,18 +1,21 @@
 //! A simulation being driven: the built app and its scenario, with the operations the
 //! run driver, the bench and the tests step it through (prime, step, settle, split,
-//! restart files, bed measurements).
+//! restart files, bed measurements: surface, packing, residual motion).
 
 use crate::app::{build, BuiltApp};
 use crate::io::write_atomic;
 use crate::run::RunOptions;
 use crate::scenario::{LoadedScenario, SettleSpec};
 use bevy_ecs::prelude::*;
+use powdersim_systems::bed::{self, BedState};
 use powdersim_systems::checks::Halt;
 use powdersim_systems::components::{Mass, Particle, Position, Radius, Velocity};
 use powdersim_systems::neighbour::system::ContactLists;
 use powdersim_systems::resources::Priming;
 use powdersim_systems::restart;
 use powdersim_systems::sets::Step;
+use powdersim_systems::settle::{BedLevel, Compaction, SettleEnd, SettleWatch};
+use powdersim_systems::Vec3;
 use std::path::Path;
 use std::sync::atomic::Ordering;
 
@@ -94,41 +97,54 @@ impl Simulation {
     }
 
     /// Settles a fill: steps until the mean kinetic energy per particle falls below the
-    /// threshold (after `min_time`) or `max_time` passes.
-    pub fn settle(&mut self, spec: &SettleSpec, opts: &RunOptions) -> (String, f64, f64) {
+    /// threshold (after `min_time`) and, with `compaction_rate`, the bed surface has
+    /// stopped moving over the compaction window; or until `max_time` passes.
+    pub fn settle(&mut self, spec: &SettleSpec, opts: &RunOptions) -> SettleOutcome {
         let dt = self.built.dt;
         let check_every = ((spec.check_interval / dt).round() as u64).max(1);
         let max_steps = (spec.max_time / dt).ceil() as u64;
-        let min_steps = (spec.min_time / dt).ceil() as u64;
+        let compaction = spec.compaction_rate.map(|rate| Compaction {
+            rate,
+            window: spec.compaction_window,
+        });
+        // min_time on the step grid, so the check is step ≥ ceil(min_time / dt)
+        let min_time = (spec.min_time / dt).ceil() * dt;
+        let mut watch = SettleWatch::new(spec.mean_kinetic_energy, min_time, compaction);
         let bar = progress_bar(opts.progress, max_steps, "settling");
         let mut step = 0u64;
-        let mut ended_by = "max_time".to_string();
+        let mut ended_by = SettleEnd::MaxTime;
         let mut ke = f64::INFINITY;
         crate::workers::with_workers_polling(|| {
             while step < max_steps {
                 self.step();
                 step += 1;
                 if opts.interrupt.load(Ordering::Relaxed) || self.halted().is_some() {
-                    ended_by = "interrupted".into();
+                    ended_by = SettleEnd::Interrupted;
                     break;
                 }
                 if step.is_multiple_of(check_every) {
                     ke = self.mean_kinetic_energy();
+                    let level = watch.needs_surface().then(|| self.bed_level()).flatten();
+                    let end = watch.check(step as f64 * dt, ke, level);
                     bar.set_position(step);
-                    bar.set_message(format!("mean KE {ke:.2e} J"));
-                    if step >= min_steps && ke < spec.mean_kinetic_energy {
-                        ended_by = "kinetic_energy".into();
+                    bar.set_message(match watch.last_rate() {
+                        Some(r) => format!("mean KE {ke:.2e} J, compacting {:.2} %/s", 1e2 * r),
+                        None => format!("mean KE {ke:.2e} J"),
+                    });
+                    if let Some(e) = end {
+                        ended_by = e;
                         break;
                     }
                 }
             }
         });
         bar.finish_and_clear();
-        (
+        SettleOutcome {
             ended_by,
-            step as f64 * dt,
-            self.mean_kinetic_energy().min(ke),
-        )
+            time: step as f64 * dt,
+            mean_kinetic_energy: self.mean_kinetic_energy().min(ke),
+            compaction_rate: watch.last_rate(),
+        }
     }
 
     /// Removes particles whose centre is above `height`; returns how many.
@@ -153,6 +169,39 @@ impl Simulation {
         w.query::<&Mass>().iter(w).map(|m| m.mass).sum()
     }
 
+    /// (centre, radius, velocity) of every particle.
+    pub fn bed_particles(&mut self) -> Vec<(Vec3, f64, Vec3)> {
+        let w = self.world();
+        w.query::<(&Position, &Radius, &Velocity)>()
+            .iter(w)
+            .map(|(x, r, v)| (x.0, r.0, v.0))
+            .collect()
+    }
+
+    /// The robust bed surface ([`powdersim_systems::bed::bed_surface`]), m; None
+    /// without particles.
+    pub fn bed_surface(&mut self) -> Option<f64> {
+        let spheres: Vec<(Vec3, f64)> = self.bed_particles().iter().map(|p| (p.0, p.1)).collect();
+        bed::bed_surface(&spheres)
+    }
+
+    /// The robust surface and the bed's depth below it (down to the lowest particle
+    /// bottom), m; None without particles.
+    pub fn bed_level(&mut self) -> Option<BedLevel> {
+        let spheres: Vec<(Vec3, f64)> = self.bed_particles().iter().map(|p| (p.0, p.1)).collect();
+        let surface = bed::bed_surface(&spheres)?;
+        Some(BedLevel {
+            surface,
+            depth: surface - bed::lowest_bottom(&spheres)?,
+        })
+    }
+
+    /// The bed's surface, highest top, packing (in a vessel of cross-section `area` with
+    /// its floor at `floor`) and residual motion; None without particles.
+    pub fn bed_state(&mut self, area: f64, floor: f64) -> Option<BedState> {
+        bed::measure(&self.bed_particles(), area, floor)
+    }
+
     /// Height of the highest particle top, m.
     pub fn bed_top(&mut self) -> f64 {
         let w = self.world();
@@ -161,6 +210,20 @@ impl Simulation {
             .map(|(x, r)| x.0.z + r.0)
             .fold(f64::NEG_INFINITY, f64::max)
     }
+}
+
+/// How a fill's settle ended.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SettleOutcome {
+    /// The criterion that ended it.
+    pub ended_by: SettleEnd,
+    /// Settling time, s.
+    pub time: f64,
+    /// Mean kinetic energy per particle at the end, J.
+    pub mean_kinetic_energy: f64,
+    /// Compaction rate over the last compaction window (the surface's speed over the
+    /// bed's depth), 1/s (None without the compaction criterion).
+    pub compaction_rate: Option<f64>,
 }
 
 /// A progress bar for `len` steps labelled `what` (hidden when `show` is false).

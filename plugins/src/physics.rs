@@ -159,7 +159,7 @@ impl Plugin for KinematicsPlugin {
 }
 
 /// The FT4 rheometer tester: samples the blade's height, force and torque every
-/// `interval` seconds for the flow-energy report.
+/// `interval` seconds for the flow-energy report, and measures the bed the blade meets.
 #[derive(Clone, Debug)]
 pub struct Ft4TesterPlugin {
     /// Index of the blade wall body.
@@ -168,10 +168,15 @@ pub struct Ft4TesterPlugin {
     pub interval: f64,
     /// The blade's programme, whose segments and cycles label the samples.
     pub programme: Option<powdersim_systems::ft4::programme::Ft4Programme>,
+    /// Vessel cross-section for the bed's packing when the blade arrives, m².
+    pub vessel_area: f64,
+    /// Height of the vessel floor, m.
+    pub floor: f64,
 }
 
 impl Plugin for Ft4TesterPlugin {
     fn build(&self, app: &mut App) {
+        use powdersim_systems::ft4::arrival::{record_blade_arrival, BladeArrival};
         use powdersim_systems::ft4::sampler::{sample_ft4_blade, Ft4Sampler};
         crate::register_plugin_name(app, "ft4_tester");
         app.insert_resource(Ft4Sampler {
@@ -183,7 +188,17 @@ impl Plugin for Ft4TesterPlugin {
             programme: self.programme.clone(),
             labels: Vec::new(),
         });
-        app.add_systems(Step, sample_ft4_blade.in_set(StepSet::Statistics));
+        app.insert_resource(BladeArrival {
+            area: self.vessel_area,
+            floor: self.floor,
+            ..Default::default()
+        });
+        app.add_systems(
+            Step,
+            (sample_ft4_blade, record_blade_arrival)
+                .chain()
+                .in_set(StepSet::Statistics),
+        );
     }
 }
 

@@ -238,6 +238,7 @@ pub fn validate(s: &Scenario) -> Vec<String> {
             if !f.velocity.is_finite() {
                 out.push("particles.Fill.velocity: must be finite".into());
             }
+            out.extend(settle_problems(&f.settle));
         }
         ParticleSource::List(list) => {
             for (i, p) in list.iter().enumerate() {
@@ -265,6 +266,45 @@ pub fn validate(s: &Scenario) -> Vec<String> {
             }
         }
         ParticleSource::Restart(_) => {}
+    }
+    out
+}
+
+/// The problems of a fill's settle criteria, each naming its field and the fix.
+fn settle_problems(s: &SettleSpec) -> Vec<String> {
+    let mut out = Vec::new();
+    let field = |name: &str| format!("particles.Fill.settle.{name}");
+    for (name, v) in [
+        ("mean_kinetic_energy", s.mean_kinetic_energy),
+        ("max_time", s.max_time),
+        ("min_time", s.min_time),
+    ] {
+        if !(v.is_finite() && v >= 0.0) {
+            out.push(format!("{}: {v} must be a finite value ≥ 0", field(name)));
+        }
+    }
+    if !(s.check_interval.is_finite() && s.check_interval > 0.0) {
+        out.push(format!(
+            "{}: {} must be > 0 s (e.g. 0.005)",
+            field("check_interval"),
+            s.check_interval
+        ));
+    }
+    if let Some(r) = s.compaction_rate.filter(|r| !(r.is_finite() && *r > 0.0)) {
+        out.push(format!(
+            "{}: Some({r}) must be a rate > 0 per second (the surface's speed over the bed's depth; e.g. Some(0.02), 2 % per second; None ends the settle on the kinetic energy alone)",
+            field("compaction_rate")
+        ));
+    }
+    if s.compaction_rate.is_some()
+        && !(s.compaction_window.is_finite() && s.compaction_window >= s.check_interval)
+    {
+        out.push(format!(
+            "{}: {} must be a time ≥ check_interval ({} s), e.g. 0.05 s",
+            field("compaction_window"),
+            s.compaction_window,
+            s.check_interval
+        ));
     }
     out
 }

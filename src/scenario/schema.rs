@@ -412,6 +412,14 @@ pub struct SettleSpec {
     pub min_time: f64,
     /// How often the criterion is evaluated, s.
     pub check_interval: f64,
+    /// If set, the bed must also have stopped compacting: over the last
+    /// `compaction_window` its surface (the mean over columns of the highest particle
+    /// top) moved by less than this fraction of the bed's depth per second, 1/s (0.02:
+    /// the packing changes by less than 2 % per second; None: the kinetic energy alone
+    /// ends the settle).
+    pub compaction_rate: Option<f64>,
+    /// Window of the compaction criterion, s (at least `check_interval`).
+    pub compaction_window: f64,
 }
 
 impl Default for SettleSpec {
@@ -421,6 +429,8 @@ impl Default for SettleSpec {
             max_time: 1.0,
             min_time: 0.05,
             check_interval: 0.005,
+            compaction_rate: None,
+            compaction_window: 0.05,
         }
     }
 }

@@ -22,6 +22,12 @@ pub fn highest_top(particles: &[(Vec3, f64)]) -> Option<f64> {
     particles.iter().map(|(c, r)| c.z + r).reduce(f64::max)
 }
 
+/// Height of the lowest particle bottom, m (None without particles): where a bed
+/// resting on its floor begins.
+pub fn lowest_bottom(particles: &[(Vec3, f64)]) -> Option<f64> {
+    particles.iter().map(|(c, r)| c.z - r).reduce(f64::min)
+}
+
 /// The bed surface, m: the horizontal plane is cut into square columns `width` wide
 /// (aligned on x = y = 0), each particle belongs to the column holding its centre, and
 /// the surface is the mean over the occupied columns of the highest particle top in

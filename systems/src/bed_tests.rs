@@ -38,6 +38,7 @@ fn a_flat_layer_gives_its_top() {
     let s = bed_surface(&layer).unwrap();
     assert!((s - 2.0 * R).abs() < 1e-15, "surface {s}");
     assert_eq!(highest_top(&layer), Some(2.0 * R));
+    assert_eq!(lowest_bottom(&layer), Some(0.0));
     // any column width wide enough to hold a particle in each column
     for w in [2.0 * R, 2.5 * R, 5.0 * R, 9.0 * R] {
         let s = surface_height(&layer, w).unwrap();
@@ -82,6 +83,7 @@ fn empty_input_gives_none_without_panicking() {
     assert_eq!(surface_height(&[], 1e-3), None);
     assert_eq!(bed_surface(&[]), None);
     assert_eq!(highest_top(&[]), None);
+    assert_eq!(lowest_bottom(&[]), None);
     assert_eq!(measure(&[], 1e-4, 0.0), None);
     assert_eq!(speeds([]), (0.0, 0.0));
     assert_eq!(packing_fraction(&[], 1e-4, 0.0, 0.01), Some(0.0));

@@ -1,14 +1,17 @@
 //! When a fill has settled: the mean kinetic energy per particle below a threshold and,
-//! optionally, a bed that has stopped compacting (its surface, [`crate::bed::bed_surface`],
-//! held still within a rate over a time window). A plain state machine fed at each check.
+//! optionally, a bed that has stopped compacting: its surface
+//! ([`crate::bed::bed_surface`]) held still over a time window to within a relative
+//! rate of its depth per second (the rate at which its packing fraction still changes).
+//! A plain state machine fed at each check.
 
 use std::collections::VecDeque;
 
 /// The compaction criterion: over the last `window` seconds the bed surface stayed
-/// within a band `rate` × `window` high.
+/// within a band `rate` × `window` × the bed's depth high.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Compaction {
-    /// Largest mean speed of the surface allowed, m/s.
+    /// Largest compaction rate allowed: the surface's speed over the bed's depth, 1/s
+    /// (0.01 = the packing changes by 1 % per second).
     pub rate: f64,
     /// Length of the window, s.
     pub window: f64,
@@ -62,6 +65,15 @@ pub fn surface_rate(history: &VecDeque<(f64, f64)>, window: f64) -> Option<f64> 
     Some((hi - lo) / span)
 }
 
+/// The bed's level at a check.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BedLevel {
+    /// Surface height, m.
+    pub surface: f64,
+    /// Depth of the bed: the surface above the lowest particle bottom, m.
+    pub depth: f64,
+}
+
 /// The settle criteria and the surface heights seen at the checks.
 #[derive(Clone, Debug)]
 pub struct SettleWatch {
@@ -73,7 +85,7 @@ pub struct SettleWatch {
     pub compaction: Option<Compaction>,
     /// (time s, surface m) of the checks that may still fall in the window.
     history: VecDeque<(f64, f64)>,
-    /// The surface rate at the latest check, m/s.
+    /// The compaction rate at the latest check, 1/s.
     last_rate: Option<f64>,
 }
 
@@ -94,23 +106,25 @@ impl SettleWatch {
         self.compaction.is_some()
     }
 
-    /// The surface rate at the latest check, m/s (None before a whole window was seen,
-    /// or without the compaction criterion).
+    /// The compaction rate at the latest check ([`surface_rate`] over the bed's depth),
+    /// 1/s (None before a whole window was seen, or without the compaction criterion).
     pub fn last_rate(&self) -> Option<f64> {
         self.last_rate
     }
 
-    /// One check at time `t` with the mean kinetic energy `ke` and the bed surface
+    /// One check at time `t` with the mean kinetic energy `ke` and the bed's level
     /// (needed with the compaction criterion; a check without one never ends the
     /// settle then). Returns what ended the settle, if it has.
-    pub fn check(&mut self, t: f64, ke: f64, surface: Option<f64>) -> Option<SettleEnd> {
-        if let (Some(c), Some(h)) = (self.compaction, surface) {
-            self.history.push_back((t, h));
+    pub fn check(&mut self, t: f64, ke: f64, level: Option<BedLevel>) -> Option<SettleEnd> {
+        if let (Some(c), Some(l)) = (self.compaction, level) {
+            self.history.push_back((t, l.surface));
             // keep one check before the window, which anchors it
             while self.history.len() > 2 && self.history[1].0 <= t - c.window {
                 self.history.pop_front();
             }
-            self.last_rate = surface_rate(&self.history, c.window);
+            self.last_rate = surface_rate(&self.history, c.window)
+                .filter(|_| l.depth > 0.0)
+                .map(|v| v / l.depth);
         }
         if t < self.min_time || !(ke < self.mean_kinetic_energy) {
             return None;
@@ -119,7 +133,7 @@ impl SettleWatch {
             None => Some(SettleEnd::KineticEnergy),
             Some(c) => self
                 .last_rate
-                .filter(|r| *r < c.rate && surface.is_some())
+                .filter(|r| *r < c.rate && level.is_some())
                 .map(|_| SettleEnd::KineticEnergyAndCompaction),
         }
     }
@@ -141,24 +155,32 @@ mod tests {
 
     #[test]
     fn a_compacting_bed_keeps_settling_until_its_surface_stops() {
+        // 2 % of the depth per second: 1 mm/s on a 50 mm bed
         let c = Compaction {
-            rate: 1e-3,
+            rate: 0.02,
             window: 0.05,
         };
         let mut w = SettleWatch::new(1e-10, 0.0, Some(c));
         assert!(w.needs_surface());
         // calm (KE below the threshold) but sinking at 5 mm/s until t = 0.3 s, then still
-        let surface = |t: f64| 0.05 - 5e-3 * t.min(0.3);
+        let level = |t: f64| {
+            let surface = 0.05 - 5e-3 * t.min(0.3);
+            Some(BedLevel {
+                surface,
+                depth: surface,
+            })
+        };
         let mut ended = None;
         for k in 1..=200 {
             let t = 0.005 * k as f64;
-            if let Some(e) = w.check(t, 1e-12, Some(surface(t))) {
+            if let Some(e) = w.check(t, 1e-12, level(t)) {
                 ended = Some((t, e));
                 break;
             }
             if t < 0.3 {
+                let want = 5e-3 / level(t).unwrap().depth;
                 assert!(
-                    w.last_rate().is_none_or(|r| (r - 5e-3).abs() < 1e-9),
+                    w.last_rate().is_none_or(|r| (r - want).abs() < 1e-9),
                     "{t}: {:?}",
                     w.last_rate()
                 );
@@ -166,10 +188,10 @@ mod tests {
         }
         let (t, e) = ended.expect("settles once the surface stops");
         assert_eq!(e, SettleEnd::KineticEnergyAndCompaction);
-        // the window must first hold no more than 1 mm/s × 0.05 s = 0.05 mm of motion:
-        // the surface moved 5 mm/s × (0.3 − (t − 0.05)) s in the window
+        // the window must first hold no more than 2 %/s × 0.05 s × 48.5 mm = 0.0485 mm of
+        // motion: the surface moved 5 mm/s × (0.3 − (t − 0.05)) s in the window
         assert!(t > 0.3 && t <= 0.35 + 1e-9, "ended at {t}");
-        assert!(w.last_rate().unwrap() < 1e-3);
+        assert!(w.last_rate().unwrap() < 0.02);
     }
 
     #[test]
@@ -179,11 +201,17 @@ mod tests {
             window: 0.02,
         };
         let mut w = SettleWatch::new(1e-10, 0.0, Some(c));
-        assert_eq!(w.check(0.005, 0.0, Some(0.01)), None);
-        assert_eq!(w.check(0.010, 0.0, Some(0.01)), None);
-        assert_eq!(w.check(0.015, 0.0, Some(0.01)), None);
+        let l = Some(BedLevel {
+            surface: 0.01,
+            depth: 0.01,
+        });
+        assert_eq!(w.check(0.005, 0.0, l), None);
+        assert_eq!(w.check(0.010, 0.0, l), None);
+        assert_eq!(w.check(0.015, 0.0, l), None);
+        // a check without a level (no particles) never ends it
+        assert_eq!(w.check(0.025, 0.0, None), None);
         assert_eq!(
-            w.check(0.025, 0.0, Some(0.01)),
+            w.check(0.030, 0.0, l),
             Some(SettleEnd::KineticEnergyAndCompaction)
         );
         assert_eq!(w.last_rate(), Some(0.0));

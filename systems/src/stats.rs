@@ -1,7 +1,7 @@
 //! Logged quantities (the GFX log file): particle count, overlaps, mean speeds, kinetic
-//! energy, sampled at a cadence into a series the run driver writes out.
+//! energy, the bed surface, sampled at a cadence into a series the run driver writes out.
 
-use crate::components::{AngularVelocity, Mass, Radius, Velocity};
+use crate::components::{AngularVelocity, Mass, Position, Radius, Velocity};
 use crate::neighbour::system::ContactLists;
 use crate::resources::SimTime;
 use crate::store::ParticleStore;
@@ -29,6 +29,8 @@ pub struct LogRow {
     pub mean_spin: f64,
     /// Total kinetic energy (translation + rotation), J.
     pub kinetic_energy: f64,
+    /// Bed surface ([`crate::bed::bed_surface`]), m; NaN without particles.
+    pub bed_surface: f64,
 }
 
 /// Sampling cadence and collected rows of the log.
@@ -43,6 +45,15 @@ pub struct LogSeries {
     /// Time of the latest row taken, s (rows may already have been written out).
     pub last_row_time: Option<f64>,
 }
+
+/// The particle components a log row reads.
+pub type LogItems = (
+    &'static Mass,
+    &'static Radius,
+    &'static Velocity,
+    &'static AngularVelocity,
+    &'static Position,
+);
 
 /// Kinetic energy of a sphere: ½ m v² + ½ I ω².
 pub fn kinetic_energy(m: &Mass, r: f64, v: crate::Vec3, w: crate::Vec3) -> f64 {
@@ -79,11 +90,13 @@ pub fn log_row(
     time: f64,
     store: &ParticleStore,
     lists: &ContactLists,
-    q: &Query<(&Mass, &Radius, &Velocity, &AngularVelocity)>,
+    q: &Query<LogItems>,
 ) -> LogRow {
     let (contacts, mean_ov, max_ov) = overlap_stats(store, lists);
     let (mut n, mut sv, mut sw, mut ke) = (0usize, 0.0, 0.0, 0.0);
-    for (m, r, v, w) in q {
+    let mut spheres = Vec::new();
+    for (m, r, v, w, x) in q {
+        spheres.push((x.0, r.0));
         n += 1;
         sv += v.0.length();
         sw += w.0.length();
@@ -100,6 +113,7 @@ pub fn log_row(
         mean_speed: sv / nf,
         mean_spin: sw / nf,
         kinetic_energy: ke,
+        bed_surface: crate::bed::bed_surface(&spheres).unwrap_or(f64::NAN),
     }
 }
 
@@ -108,7 +122,7 @@ pub fn sample_log(
     time: Res<SimTime>,
     store: Res<ParticleStore>,
     lists: Res<ContactLists>,
-    q: Query<(&Mass, &Radius, &Velocity, &AngularVelocity)>,
+    q: Query<LogItems>,
     mut log: ResMut<LogSeries>,
     counters: Res<crate::resources::Counters>,
 ) {
@@ -136,7 +150,7 @@ pub fn log_final_row(
     time: Res<SimTime>,
     store: Res<ParticleStore>,
     lists: Res<ContactLists>,
-    q: Query<(&Mass, &Radius, &Velocity, &AngularVelocity)>,
+    q: Query<LogItems>,
     mut log: ResMut<LogSeries>,
     counters: Res<crate::resources::Counters>,
 ) {
@@ -159,7 +173,7 @@ fn push_row(
     time: f64,
     store: &ParticleStore,
     lists: &ContactLists,
-    q: &Query<(&Mass, &Radius, &Velocity, &AngularVelocity)>,
+    q: &Query<LogItems>,
     particles_lost: u64,
 ) {
     let mut row = log_row(time, store, lists, q);
