@@ -204,3 +204,46 @@ fn bad_set_override_names_the_path() {
         "{msg}"
     );
 }
+
+#[test]
+fn bad_settle_criteria_are_named_with_the_fix() {
+    let settle = "check_interval: 0.005)";
+    assert!(GOOD.contains(settle), "fill_quick's settle line changed");
+    for (extra, field, fix) in [
+        (
+            "compaction_rate: Some(-0.02)",
+            "particles.Fill.settle.compaction_rate",
+            "> 0 per second",
+        ),
+        (
+            "compaction_rate: Some(NaN)",
+            "particles.Fill.settle.compaction_rate",
+            "> 0 per second",
+        ),
+        (
+            "compaction_rate: Some(0.02), compaction_window: 0.0",
+            "particles.Fill.settle.compaction_window",
+            "≥ check_interval",
+        ),
+    ] {
+        let text = GOOD.replace(settle, &format!("check_interval: 0.005, {extra})"));
+        let (code, msg) = check(&text);
+        assert_ne!(code, 0, "{extra}: {msg}");
+        assert!(msg.contains(field) && msg.contains(fix), "{extra}: {msg}");
+    }
+    let (code, msg) = check(&GOOD.replace("max_time: 0.5", "max_time: -1.0"));
+    assert_ne!(code, 0, "{msg}");
+    assert!(
+        msg.contains("particles.Fill.settle.max_time") && msg.contains("≥ 0"),
+        "{msg}"
+    );
+    // a window the criterion does not use is not checked, and a good one passes
+    for extra in [
+        "compaction_window: -1.0",
+        "compaction_rate: Some(0.02), compaction_window: 0.05",
+    ] {
+        let text = GOOD.replace(settle, &format!("check_interval: 0.005, {extra})"));
+        let (code, msg) = check(&text);
+        assert_eq!(code, 0, "{extra}: {msg}");
+    }
+}

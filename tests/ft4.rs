@@ -50,6 +50,41 @@ fn blade_load_is_zero_above_the_bed_and_positive_in_it_and_rises_with_friction()
     assert_eq!(s.status, "completed");
     assert_eq!(s.particles_lost, 0);
     let ft4 = s.ft4.clone().expect("FT4 report");
+    // the bed: the robust surface lies below the highest top and is the bed height
+    println!(
+        "bed: surface {:.3} mm, highest top {:.3} mm, packing {:.3}; at the blade's arrival \
+         (t = {:?} s): packing {:?}, surface {:?} mm, speed mean {:?} max {:?} m/s",
+        ft4.bed_surface_mm,
+        ft4.bed_top_max_mm,
+        ft4.bed_packing_fraction,
+        ft4.blade_arrival_time_s,
+        ft4.bed_packing_at_blade_arrival,
+        ft4.bed_surface_at_blade_arrival_mm,
+        ft4.bed_mean_speed_at_blade_arrival_m_per_s,
+        ft4.bed_max_speed_at_blade_arrival_m_per_s
+    );
+    assert_eq!(ft4.bed_height_mm, ft4.bed_surface_mm);
+    assert!(ft4.bed_surface_mm < ft4.bed_top_max_mm && ft4.bed_surface_mm > 8.0);
+    assert!(
+        (0.4..0.7).contains(&ft4.bed_packing_fraction),
+        "packing {}",
+        ft4.bed_packing_fraction
+    );
+    let arrival_packing = ft4.bed_packing_at_blade_arrival.expect("the blade arrived");
+    assert!((0.4..0.7).contains(&arrival_packing), "{arrival_packing}");
+    let (mean_v, max_v) = (
+        ft4.bed_mean_speed_at_blade_arrival_m_per_s.unwrap(),
+        ft4.bed_max_speed_at_blade_arrival_m_per_s.unwrap(),
+    );
+    assert!(mean_v.is_finite() && max_v >= mean_v, "{mean_v} {max_v}");
+    // the arrival is the last sample before the first one with a load on the blade
+    let t_arrival = ft4.blade_arrival_time_s.unwrap();
+    let h_arrival = ft4.blade_height_at_arrival_mm.unwrap();
+    assert!(rows
+        .iter()
+        .filter(|r| r.0 >= h_arrival)
+        .all(|r| r.2 == 0.0 && r.3 == 0.0));
+    assert!(t_arrival > 0.0 && h_arrival < 15.0);
     let above: Vec<_> = rows.iter().filter(|r| r.1 < -1.0).collect();
     let deep: Vec<_> = rows.iter().filter(|r| r.1 > 3.0).collect();
     assert!(

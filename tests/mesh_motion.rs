@@ -209,6 +209,7 @@ fn settled_bed_seeded(meshed: bool, seed: u64) -> (f64, usize) {
         max_time: 0.3,
         min_time: 0.08,
         check_interval: 0.005,
+        ..Default::default()
     };
     s.particles = ParticleSource::Fill(FillSpec {
         region: FillRegion::Cylinder {

@@ -56,6 +56,7 @@ fn resting_bed(dt: f64, spin: bool, steps: u32, settle_time: f64) -> Rest {
         max_time: settle_time,
         min_time: 0.1,
         check_interval: 0.005,
+        ..Default::default()
     };
     s.particles = ParticleSource::Fill(FillSpec {
         region: FillRegion::Cylinder {
@@ -85,7 +86,12 @@ fn resting_bed(dt: f64, spin: bool, steps: u32, settle_time: f64) -> Rest {
         progress: false,
         interrupt: Default::default(),
     };
-    let (ended, t_settle, ke) = sim.settle(&settle, &opts);
+    let settled = sim.settle(&settle, &opts);
+    let (ended, t_settle, ke) = (
+        settled.ended_by.name(),
+        settled.time,
+        settled.mean_kinetic_energy,
+    );
     let com = |sim: &mut Simulation| {
         let st = states(sim);
         st.iter().map(|s| s.1).sum::<Vec3>() / st.len() as f64

@@ -126,7 +126,8 @@ impl SettleWatch {
                 .filter(|_| l.depth > 0.0)
                 .map(|v| v / l.depth);
         }
-        if t < self.min_time || !(ke < self.mean_kinetic_energy) {
+        let calm = t >= self.min_time && ke < self.mean_kinetic_energy;
+        if !calm {
             return None;
         }
         match self.compaction {
