@@ -132,6 +132,13 @@ pub struct Ft4Report {
     pub mean_axial_force_N: Option<f64>,
     /// Time-averaged torque over the BFE downward traverse, mN·m.
     pub mean_torque_mNm: Option<f64>,
+    /// Largest axial force on the blade over all samples, N.
+    pub peak_axial_force_N: Option<f64>,
+    /// Largest number of particles touching the blade and another wall (vessel, floor) at
+    /// one sample: particles wedged in the blade–wall gap.
+    pub wedged_particles_max: u32,
+    /// Time of the sample with the most wedged particles, s.
+    pub wedged_particles_max_time_s: Option<f64>,
     /// Number of samples.
     pub ft4_samples: usize,
     /// Energy of every test traverse, in programme order.
@@ -217,6 +224,9 @@ pub fn write_report(
         },
         mean_axial_force_N: None,
         mean_torque_mNm: None,
+        peak_axial_force_N: samples.iter().map(|s| s.axial_force).reduce(f64::max),
+        wedged_particles_max: 0,
+        wedged_particles_max_time_s: None,
         ft4_samples: samples.len(),
         cycles: Vec::new(),
         stability_index: None,

@@ -366,14 +366,20 @@ pub fn run(loaded: LoadedScenario, opts: &RunOptions) -> anyhow::Result<Summary>
                 .programme
                 .map_or(5f64.to_radians(), |p| p.helix_angle);
             let arrival = w.get_resource::<BladeArrival>().and_then(|a| a.arrival);
-            Some(crate::ft4_report::write_report(
+            let mut report = crate::ft4_report::write_report(
                 series,
                 &crate::ft4_report::Ft4Bed::new(bed_mass, bed_state, arrival),
                 t.vessel_diameter,
                 helix,
                 experiment.as_ref(),
                 &opts.out,
-            )?)
+            )?;
+            if let Some(wedge) = w.get_resource::<powdersim_systems::ft4::wedge::BladeWedging>() {
+                report.wedged_particles_max = wedge.max_wedged;
+                report.wedged_particles_max_time_s =
+                    (wedge.max_wedged > 0).then_some(wedge.time_of_max);
+            }
+            Some(report)
         }
         _ => None,
     };

@@ -178,6 +178,7 @@ impl Plugin for Ft4TesterPlugin {
     fn build(&self, app: &mut App) {
         use powdersim_systems::ft4::arrival::{record_blade_arrival, BladeArrival};
         use powdersim_systems::ft4::sampler::{sample_ft4_blade, Ft4Sampler};
+        use powdersim_systems::ft4::wedge::{record_blade_wedging, BladeWedging};
         crate::register_plugin_name(app, "ft4_tester");
         app.insert_resource(Ft4Sampler {
             blade: self.blade,
@@ -188,6 +189,7 @@ impl Plugin for Ft4TesterPlugin {
             programme: self.programme.clone(),
             labels: Vec::new(),
         });
+        app.insert_resource(BladeWedging::default());
         app.insert_resource(BladeArrival {
             area: self.vessel_area,
             floor: self.floor,
@@ -195,7 +197,7 @@ impl Plugin for Ft4TesterPlugin {
         });
         app.add_systems(
             Step,
-            (sample_ft4_blade, record_blade_arrival)
+            (sample_ft4_blade, record_blade_arrival, record_blade_wedging)
                 .chain()
                 .in_set(StepSet::Statistics),
         );

@@ -11,5 +11,6 @@ pub mod lowess;
 pub mod means;
 pub mod programme;
 pub mod sampler;
+pub mod wedge;
 
 pub use energy::{Ft4Error, Ft4Sample, IntervalEnergy, Traverse};
