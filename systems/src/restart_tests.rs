@@ -47,9 +47,12 @@ fn a_good_file_has_no_problem() {
     assert_eq!(file().problem(), None);
 }
 
+/// A message fragment and the change to a particle record that should produce it.
+type Corruption = (&'static str, fn(&mut ParticleRecord));
+
 #[test]
 fn a_non_finite_value_names_the_particle_and_the_field() {
-    let cases: [(&str, fn(&mut ParticleRecord)); 5] = [
+    let cases: [Corruption; 5] = [
         ("particles[1] (id 11).x =", |p| p.x.z = f64::NAN),
         ("particles[1] (id 11).v =", |p| p.v.y = f64::INFINITY),
         ("particles[1] (id 11).w =", |p| p.w.x = f64::NAN),
