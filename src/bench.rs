@@ -25,6 +25,9 @@ pub struct BenchOptions {
     pub blade: bool,
     /// Switch rolling resistance on (the thesis's μr = 0.2).
     pub rolling: bool,
+    /// With `rolling`: the EPSD model (Ai et al. 2011, default parameters) instead of
+    /// constant torque.
+    pub epsd: bool,
     /// Switch cohesion on (the thesis's strongest: kc,n = −1000 N/m, σc1 = 0.03).
     pub cohesion: bool,
     /// Switch particle spin off (no torques integrated, no contact torques needed).
@@ -230,6 +233,10 @@ pub fn bench(opts: &BenchOptions, progress: bool) -> anyhow::Result<BenchResult>
         }
     }
     s.physics.rolling_resistance = opts.rolling;
+    if opts.epsd {
+        s.physics.rolling_model =
+            powdersim_systems::resources::RollingModel::Epsd(Default::default());
+    }
     s.physics.cohesion = opts.cohesion;
     s.physics.spin = !opts.no_spin;
     if let Some(b) = s.walls.iter_mut().find(|w| w.name == "blade") {

@@ -12,6 +12,8 @@ pub struct Variant {
     pub name: &'static str,
     /// Rolling resistance on (μr = 0.2).
     pub rolling: bool,
+    /// With `rolling`: the EPSD model instead of constant torque.
+    pub epsd: bool,
     /// Cohesion on (kc,n = −1000 N/m, σc1 = 0.03).
     pub cohesion: bool,
     /// The meshed FT4 blade turning down its helix in the bed.
@@ -24,6 +26,7 @@ const fn variant(name: &'static str, rolling: bool, cohesion: bool, blade: bool)
     Variant {
         name,
         rolling,
+        epsd: false,
         cohesion,
         blade,
         no_spin: false,
@@ -31,13 +34,17 @@ const fn variant(name: &'static str, rolling: bool, cohesion: bool, blade: bool)
 }
 
 /// The variants, in table order: plain (spin on) first, the reference of every cost.
-pub const VARIANTS: [Variant; 6] = [
+pub const VARIANTS: [Variant; 7] = [
     variant("plain (spin on)", false, false, false),
     Variant {
         no_spin: true,
         ..variant("no spin", false, false, false)
     },
     variant("+rolling", true, false, false),
+    Variant {
+        epsd: true,
+        ..variant("+rolling EPSD", true, false, false)
+    },
     variant("+cohesion", false, true, false),
     variant("+blade", false, false, true),
     variant("all on", true, true, true),
@@ -47,6 +54,7 @@ pub const VARIANTS: [Variant; 6] = [
 pub fn variant_options(base: &BenchOptions, v: &Variant) -> BenchOptions {
     BenchOptions {
         rolling: v.rolling,
+        epsd: v.epsd,
         cohesion: v.cohesion,
         blade: v.blade,
         no_spin: v.no_spin,
@@ -224,14 +232,16 @@ mod tests {
             seed: 1,
             blade: false,
             rolling: false,
+            epsd: false,
             cohesion: false,
             no_spin: false,
         };
-        let all = variant_options(&base, &VARIANTS[5]);
+        let all = variant_options(&base, &VARIANTS[6]);
         assert!(all.rolling && all.cohesion && all.blade && !all.no_spin);
         assert!(variant_options(&base, &VARIANTS[1]).no_spin);
         let names: Vec<&str> = VARIANTS.iter().map(|v| v.name).collect();
-        assert_eq!(names.len(), 6);
+        assert_eq!(names.len(), 7);
+        assert!(variant_options(&base, &VARIANTS[3]).epsd);
         assert_eq!(names[0], "plain (spin on)");
     }
 }

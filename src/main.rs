@@ -71,15 +71,18 @@ enum Command {
         /// Switch rolling resistance on (μr = 0.2).
         #[arg(long)]
         rolling: bool,
+        /// With --rolling: the EPSD rolling model instead of constant torque.
+        #[arg(long, requires = "rolling")]
+        epsd: bool,
         /// Switch cohesion on (kc,n = −1000 N/m, σc1 = 0.03).
         #[arg(long)]
         cohesion: bool,
         /// Switch particle spin off (the cost of spin is the difference).
         #[arg(long)]
         no_spin: bool,
-        /// Measure every feature variant in turn (plain, no spin, +rolling, +cohesion,
-        /// +blade, all on) for --seconds each and print the cost of each against plain.
-        #[arg(long, visible_alias = "costs", conflicts_with_all = ["blade", "rolling", "cohesion", "no_spin"])]
+        /// Measure every feature variant in turn (plain, no spin, +rolling, +rolling EPSD,
+        /// +cohesion, +blade, all on) for --seconds each and print the cost of each against plain.
+        #[arg(long, visible_alias = "costs", conflicts_with_all = ["blade", "rolling", "epsd", "cohesion", "no_spin"])]
         plugin_costs: bool,
         /// With --plugin-costs: rounds over all variants (interleaved); each row keeps
         /// its fastest round.
@@ -343,6 +346,7 @@ fn real_main(cli: Cli) -> anyhow::Result<ExitCode> {
             json,
             blade,
             rolling,
+            epsd,
             cohesion,
             no_spin,
             plugin_costs,
@@ -354,6 +358,7 @@ fn real_main(cli: Cli) -> anyhow::Result<ExitCode> {
                 seed: 1,
                 blade,
                 rolling,
+                epsd,
                 cohesion,
                 no_spin,
             };

@@ -29,10 +29,11 @@ fn bench(tmp: &std::path::Path, json: bool) -> String {
     stdout
 }
 
-const VARIANTS: [&str; 6] = [
+const VARIANTS: [&str; 7] = [
     "plain (spin on)",
     "no spin",
     "+rolling",
+    "+rolling EPSD",
     "+cohesion",
     "+blade",
     "all on",
