@@ -171,15 +171,7 @@ pub fn rolling_pass(
             let p = table.get(store.material[i], walls.material[w]);
             let fc = if has_cohesion { cohesion[k] } else { 0.0 };
             let ri = store.radius[i];
-            let normal = if h.count == 1 {
-                h.normal[0]
-            } else {
-                h.normal[..h.count as usize]
-                    .iter()
-                    .copied()
-                    .sum::<Vec3>()
-                    .normalize_or_zero()
-            };
+            let normal = h.mean_normal();
             let c = RollingContact {
                 n: normal,
                 rel_spin: store.omega[i] - walls.velocity[w].angular,

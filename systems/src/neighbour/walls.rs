@@ -27,6 +27,20 @@ pub struct WallHistory {
 }
 
 impl WallHistory {
+    /// The mean normal of the contacts in use (particle → wall; zero when none).
+    #[inline]
+    pub fn mean_normal(&self) -> Vec3 {
+        match self.count {
+            0 => Vec3::ZERO,
+            1 => self.normal[0],
+            c => self.normal[..c as usize]
+                .iter()
+                .copied()
+                .sum::<Vec3>()
+                .normalize_or_zero(),
+        }
+    }
+
     /// The spring of the previous contact whose normal is nearest `n` (within 60°) and
     /// not yet `taken`, marking it taken.
     pub fn take_nearest(&self, n: Vec3, taken: &mut [bool; MAX_WALL_CONTACTS]) -> Vec3 {
@@ -95,16 +109,7 @@ impl WallList {
     /// The mean contact normal of entry `k` (particle → wall; zero when not touching).
     #[inline]
     pub fn mean_normal(&self, k: usize) -> Vec3 {
-        let h = &self.history[k];
-        match h.count {
-            0 => Vec3::ZERO,
-            1 => h.normal[0],
-            c => h.normal[..c as usize]
-                .iter()
-                .copied()
-                .sum::<Vec3>()
-                .normalize_or_zero(),
-        }
+        self.history[k].mean_normal()
     }
 
     /// Whether entry `k` touched at the last step.
