@@ -190,3 +190,103 @@ fn pair_pass_and_gather_match_brute_force_and_row_sums_are_exact() {
         "only {touching_max} contacts: the packing is too loose"
     );
 }
+
+/// The pair pass that gives the EPSD rolling couples itself (no cohesion) writes the
+/// couples and springs that the separate rolling pass writes, bit for bit, over steps
+/// in which contacts open, close and springs wind up and saturate (the rebuilds, whose
+/// carry-over is one code for both, are in tests/determinism.rs).
+#[test]
+fn fused_epsd_couples_equal_the_rolling_pass_bit_for_bit() {
+    use powdersim_systems::contact::pair_pass::pair_pass_with_rolling;
+    use powdersim_systems::contact::rolling_pass::{pairs_in_lsd_pass, rolling_pass};
+    use powdersim_systems::resources::{RollingModel, RollingSettings};
+    use powdersim_systems::walls::WallStore;
+    let mut rng = ChaCha8Rng::seed_from_u64(11);
+    let rolling = |mu_r| MaterialProps {
+        mu_r,
+        ..material(1e5, 0.5, 0.3)
+    };
+    let table = compile_pair_table(
+        &[("a".into(), rolling(0.2)), ("b".into(), rolling(0.05))],
+        &[],
+    );
+    let skin = 0.3 * 0.7e-3;
+    let (mut s, grid) = random_store(&mut rng, skin);
+    // spins fast enough that many springs reach their limit within the steps
+    for w in &mut s.omega {
+        *w *= 30.0;
+    }
+    let settings = RollingSettings {
+        model: RollingModel::Epsd(Default::default()),
+        ..Default::default()
+    };
+    assert!(pairs_in_lsd_pass(Some(&settings), false));
+    assert!(!pairs_in_lsd_pass(Some(&settings), true));
+    assert!(!pairs_in_lsd_pass(Some(&RollingSettings::default()), false));
+    let mut separate = build_list(&s, &grid, &table, skin);
+    let mut fused = separate.clone();
+    let (mut walls_a, mut walls_b) = (WallList::default(), WallList::default());
+    let wall_store = WallStore::default();
+    let opt = LsdOptions {
+        spring_dt: DT,
+        clamp_tension: true,
+        row_sums: true,
+    };
+    let (mut saturated, mut wound) = (0, 0);
+    for step in 0..8 {
+        s.sync_spheres();
+        pair_pass(&s, &mut separate, &table, opt);
+        rolling_pass(
+            &s,
+            &mut separate,
+            &mut walls_a,
+            &wall_store,
+            &table,
+            &settings,
+            DT,
+            false,
+        );
+        pair_pass_with_rolling(&s, &mut fused, &table, opt, Some(&settings));
+        rolling_pass(
+            &s,
+            &mut fused,
+            &mut walls_b,
+            &wall_store,
+            &table,
+            &settings,
+            DT,
+            true,
+        );
+        assert_eq!(fused.couple, separate.couple, "step {step}: couples differ");
+        assert_eq!(
+            fused.rolling_spring, separate.rolling_spring,
+            "step {step}: springs differ"
+        );
+        assert_eq!(
+            fused.result, separate.result,
+            "step {step}: the LSD results changed"
+        );
+        for k in 0..fused.len() {
+            if fused.touching[k] {
+                wound += usize::from(fused.rolling_spring[k] != Vec3::ZERO);
+                saturated += usize::from(fused.couple[k] == fused.rolling_spring[k]);
+            } else {
+                assert_eq!(
+                    fused.couple[k],
+                    Vec3::ZERO,
+                    "step {step}: a separated pair keeps a couple"
+                );
+            }
+        }
+        for i in 0..N {
+            let v = s.vel[i];
+            s.pos[i] += 5e-6 * v / 0.3;
+            let w = s.omega[i];
+            s.omega[i] = w * 0.9 + Vec3::new(w.y, w.z, w.x) * 0.1;
+        }
+    }
+    assert!(
+        wound > 1000 && saturated > 100,
+        "too few wound ({wound}) or saturated ({saturated}) springs to test"
+    );
+}

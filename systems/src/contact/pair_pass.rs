@@ -2,11 +2,17 @@
 //! branch-free sweep that tests every candidate for contact, resets what separated and
 //! queues what touches; then the contact law on the queue four pairs at a time
 //! ([`super::lanes`]). The results equal the scalar law's bit for bit.
+//!
+//! With the EPSD rolling model and no cohesion ([`pairs_in_lsd_pass`](super::rolling_pass::pairs_in_lsd_pass)) the pass also
+//! gives each touching pair its rolling couple, by the same function and with the same
+//! inputs as the rolling pass would (bit for bit), while the pair is in cache.
 
 use super::lanes::{lsd_pair_lanes, PairLanes, V3x4, LANES};
 use super::pass::LsdOptions;
+use super::rolling_pass::{prepare_pair_arrays, touching_pair_couple};
 use crate::material::PairTable;
 use crate::neighbour::list::{PairList, PairResult};
+use crate::resources::RollingSettings;
 use crate::store::{DisjointSlice, ParticleStore};
 use crate::Vec3;
 use rayon::prelude::*;
@@ -26,9 +32,25 @@ pub fn pair_pass(
     table: &PairTable,
     opt: LsdOptions,
 ) -> f64 {
+    pair_pass_with_rolling(store, list, table, opt, None)
+}
+
+/// [`pair_pass`], and with `rolling` the rolling couples of the touching pairs (their
+/// springs advanced by `opt.spring_dt`), zero for the rest: only where
+/// [`pairs_in_lsd_pass`](super::rolling_pass::pairs_in_lsd_pass) says so.
+pub fn pair_pass_with_rolling(
+    store: &ParticleStore,
+    list: &mut PairList,
+    table: &PairTable,
+    opt: LsdOptions,
+    rolling: Option<&RollingSettings>,
+) -> f64 {
     let rows = list.rows();
     if rows == 0 {
         return 0.0;
+    }
+    if let Some(settings) = rolling {
+        prepare_pair_arrays(list, settings);
     }
     let row_start = &list.row_start;
     assert_eq!(
@@ -50,6 +72,11 @@ pub fn pair_pass(
         spring: DisjointSlice::new(&mut list.spring),
         result: DisjointSlice::new(&mut list.result),
         row_sum: opt.row_sums.then(|| DisjointSlice::new(&mut list.row_sum)),
+        rolling: rolling.map(|&settings| LaneRolling {
+            settings,
+            couple: DisjointSlice::new(&mut list.couple),
+            spring: DisjointSlice::new(&mut list.rolling_spring),
+        }),
         opt,
     };
     // The result of a pair that is apart is zero and stays so until it touches, unless
@@ -89,6 +116,10 @@ pub fn pair_pass(
                                 // zeros keep the gather branch-free
                                 ctx.spring.write(k, Vec3::ZERO);
                                 ctx.result.write(k, PairResult::default());
+                                if let Some(r) = &ctx.rolling {
+                                    r.couple.write(k, Vec3::ZERO);
+                                    r.spring.write(k, Vec3::ZERO);
+                                }
                             }
                         }
                     }
@@ -118,7 +149,17 @@ struct LaneContext<'a> {
     /// Each row's running sum, started at zero at the row and added to in pair order
     /// (only when the options ask for row sums).
     row_sum: Option<DisjointSlice<'a, PairResult>>,
+    /// The rolling couples, when this pass gives them.
+    rolling: Option<LaneRolling<'a>>,
     opt: LsdOptions,
+}
+
+/// What the pair pass writes for the rolling couples.
+struct LaneRolling<'a> {
+    settings: RollingSettings,
+    couple: DisjointSlice<'a, Vec3>,
+    /// The EPSD springs (a slice as long as the list: [`prepare_pair_arrays`]).
+    spring: DisjointSlice<'a, Vec3>,
 }
 
 impl LaneContext<'_> {
@@ -164,6 +205,21 @@ impl LaneContext<'_> {
                     }
                     self.spring.write(k, spring[l]);
                     self.result.write(k, r);
+                    if let Some(roll) = &self.rolling {
+                        let j = self.partner[k] as usize;
+                        let s = self.store;
+                        let c = touching_pair_couple(
+                            s,
+                            self.table.get(s.material[i], s.material[j]),
+                            &roll.settings,
+                            (i, j),
+                            (normal_force[l], 0.0),
+                            (1.0, 1.0),
+                            roll.spring.get_mut(k),
+                            self.opt.spring_dt,
+                        );
+                        roll.couple.write(k, c.unwrap_or(Vec3::ZERO));
+                    }
                 }
             }
         }

@@ -110,7 +110,10 @@ fn contact_counts(pairs: &PairList, walls: &WallList, n: usize) -> Vec<u32> {
 }
 
 /// Sets the rolling-resistance couple of every touching pair and wall entry (zero for
-/// the rest) and, under EPSD, advances their rolling springs (zeroed when apart).
+/// the rest) and, under EPSD, advances their rolling springs (zeroed when apart). With
+/// `pairs_done` the pair pass has done the pairs already ([`pairs_in_lsd_pass`]) and
+/// only the wall entries are left.
+#[allow(clippy::too_many_arguments)]
 pub fn rolling_pass(
     store: &ParticleStore,
     pairs: &mut PairList,
@@ -119,17 +122,10 @@ pub fn rolling_pass(
     table: &PairTable,
     settings: &RollingSettings,
     dt: f64,
+    pairs_done: bool,
 ) {
     let n = store.len();
-    if pairs.couple.len() != pairs.len() {
-        pairs.enable_couples();
-    }
-    let epsd = matches!(settings.model, RollingModel::Epsd(_));
-    if !epsd {
-        pairs.rolling_spring.clear();
-    } else if pairs.rolling_spring.len() != pairs.len() {
-        pairs.rolling_spring = vec![Vec3::ZERO; pairs.len()];
-    }
+    prepare_pair_arrays(pairs, settings);
     let counts = match settings.model {
         RollingModel::ConstantTorque => contact_counts(pairs, walls_list, n),
         RollingModel::Epsd(_) => Vec::new(),
@@ -137,7 +133,9 @@ pub fn rolling_pass(
     let count = |i: usize| counts.get(i).map_or(1.0, |&c| f64::from(c.max(1)));
     let side =
         |i: usize| side_rolling_inertia(store.inv_mass[i], store.inv_inertia[i], store.radius[i]);
-    pair_couples(store, pairs, table, settings, dt, &count, &side);
+    if !pairs_done {
+        pair_couples(store, pairs, table, settings, dt, &count);
+    }
     let has_cohesion = walls_list.cohesion.len() == walls_list.len();
     let WallList {
         particle,
@@ -184,8 +182,65 @@ pub fn rolling_pass(
         });
 }
 
+/// Allocates (zeroed) the pairs' couples and, under EPSD, their rolling springs when the
+/// list was rebuilt without them (and drops springs the model does not use).
+pub(crate) fn prepare_pair_arrays(pairs: &mut PairList, settings: &RollingSettings) {
+    if pairs.couple.len() != pairs.len() {
+        pairs.enable_couples();
+    }
+    if !matches!(settings.model, RollingModel::Epsd(_)) {
+        pairs.rolling_spring.clear();
+    } else if pairs.rolling_spring.len() != pairs.len() {
+        pairs.rolling_spring = vec![Vec3::ZERO; pairs.len()];
+    }
+}
+
+/// Whether the pair pass computes the pairs' rolling couples itself (the EPSD model
+/// without cohesion: a pair's couple then needs nothing that a later pass writes), so
+/// that [`rolling_pass`] does only the wall entries. Both systems ask this one rule.
+pub fn pairs_in_lsd_pass(settings: Option<&RollingSettings>, cohesion: bool) -> bool {
+    !cohesion && settings.is_some_and(|s| matches!(s.model, RollingModel::Epsd(_)))
+}
+
+/// The couple on i of the touching pair `(i, j)` by the run's model, advancing `spring`
+/// under EPSD; `forces` are the pair's normal force of the step and cohesive pull,
+/// `counts` the touching contacts of i and j (constant torque's shared cap). None when
+/// the centres coincide (no normal: no couple, the spring kept).
+#[allow(clippy::too_many_arguments)]
+#[inline]
+pub(crate) fn touching_pair_couple(
+    store: &ParticleStore,
+    p: &PairParams,
+    settings: &RollingSettings,
+    (i, j): (usize, usize),
+    (normal_force, fc): (f64, f64),
+    (count_i, count_j): (f64, f64),
+    spring: &mut Vec3,
+    dt: f64,
+) -> Option<Vec3> {
+    let d = store.pos[j] - store.pos[i];
+    let dist = d.length();
+    if dist == 0.0 {
+        return None;
+    }
+    let (ri, rj) = (store.radius[i], store.radius[j]);
+    let r_star = reduced_radius(ri, rj);
+    let fnorm = limit_force(settings, normal_force, p.kn * (ri + rj - dist));
+    let side =
+        |i: usize| side_rolling_inertia(store.inv_mass[i], store.inv_inertia[i], store.radius[i]);
+    let c = RollingContact {
+        n: d / dist,
+        rel_spin: store.omega[i] - store.omega[j],
+        r_star,
+        limit: r_star * (p.mu_r * fnorm + p.muc_r * fc),
+        shared_inv_inertia: count_i * store.inv_inertia[i] + count_j * store.inv_inertia[j],
+        rolling_inertia: reduced_rolling_inertia(side(i), side(j)),
+    };
+    Some(contact_couple(settings, p, &c, spring, dt))
+}
+
 /// The pair half of [`rolling_pass`]. `count(i)` is i's touching contacts (constant
-/// torque's shared cap), `side(i)` its rolling inertia `I + m R²`.
+/// torque's shared cap).
 fn pair_couples(
     store: &ParticleStore,
     pairs: &mut PairList,
@@ -193,7 +248,6 @@ fn pair_couples(
     settings: &RollingSettings,
     dt: f64,
     count: &(impl Fn(usize) -> f64 + Sync),
-    side: &(impl Fn(usize) -> f64 + Sync),
 ) {
     let rows = pairs.rows();
     let (row_start, partner, touching, result) = (
@@ -233,26 +287,8 @@ fn pair_couples(
                 }
                 for &k in &queue[..queued] {
                     let (k, j) = (k as usize, partner[k as usize] as usize);
-                    let d = store.pos[j] - store.pos[i];
-                    let dist = d.length();
-                    if dist == 0.0 {
-                        continue;
-                    }
-                    let (ri, rj) = (store.radius[i], store.radius[j]);
-                    let p = table.get(store.material[i], store.material[j]);
-                    let r_star = reduced_radius(ri, rj);
                     let fc = cohesion.map_or(0.0, |c| c[k]);
-                    let fnorm =
-                        limit_force(settings, result[k].normal_force, p.kn * (ri + rj - dist));
-                    let c = RollingContact {
-                        n: d / dist,
-                        rel_spin: store.omega[i] - store.omega[j],
-                        r_star,
-                        limit: r_star * (p.mu_r * fnorm + p.muc_r * fc),
-                        shared_inv_inertia: count(i) * store.inv_inertia[i]
-                            + count(j) * store.inv_inertia[j],
-                        rolling_inertia: reduced_rolling_inertia(side(i), side(j)),
-                    };
+                    let counts = (count(i), count(j));
                     // SAFETY: as above.
                     unsafe {
                         let spring = if has_springs {
@@ -260,7 +296,20 @@ fn pair_couples(
                         } else {
                             &mut spare
                         };
-                        couple.write(k, contact_couple(settings, p, &c, spring, dt));
+                        let p = table.get(store.material[i], store.material[j]);
+                        let c = touching_pair_couple(
+                            store,
+                            p,
+                            settings,
+                            (i, j),
+                            (result[k].normal_force, fc),
+                            counts,
+                            spring,
+                            dt,
+                        );
+                        if let Some(c) = c {
+                            couple.write(k, c);
+                        }
                     }
                 }
             }

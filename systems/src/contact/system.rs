@@ -1,7 +1,9 @@
 //! Systems of the contact stage: the LSD passes and the gather into per-particle
 //! forces in the store (the integrators add those to the ECS `Force`/`Torque`).
 
-use super::pass::{body_loads, gather, pair_pass, wall_pass, LsdOptions};
+use super::pair_pass::pair_pass_with_rolling;
+use super::pass::{body_loads, gather, wall_pass, LsdOptions};
+use super::rolling_pass::pairs_in_lsd_pass;
 use crate::material::PairTable;
 use crate::neighbour::system::ContactLists;
 use crate::resources::{Counters, PhysicsSettings, Priming, RollingSettings, SimTime};
@@ -9,7 +11,8 @@ use crate::store::ParticleStore;
 use crate::walls::{BodyLoad, WallBody, WallStore};
 use bevy_ecs::prelude::*;
 
-/// LSD particle–particle and particle–wall contacts (thesis eq. 1.13–1.18, 1.21).
+/// LSD particle–particle and particle–wall contacts (thesis eq. 1.13–1.18, 1.21), and
+/// the pairs' rolling couples where [`pairs_in_lsd_pass`] says so.
 #[allow(clippy::too_many_arguments)]
 pub fn lsd_contacts(
     store: Res<ParticleStore>,
@@ -20,7 +23,11 @@ pub fn lsd_contacts(
     physics: Res<PhysicsSettings>,
     priming: Res<Priming>,
     mut counters: ResMut<Counters>,
+    rolling: Option<Res<RollingSettings>>,
 ) {
+    let rolling = rolling
+        .as_deref()
+        .filter(|&s| pairs_in_lsd_pass(Some(s), physics.cohesion));
     let opt = LsdOptions {
         spring_dt: if priming.0 { 0.0 } else { time.dt },
         clamp_tension: physics.clamp_normal_tension,
@@ -29,7 +36,7 @@ pub fn lsd_contacts(
     let lists = &mut *lists;
     // one parallel region for both passes: the second worker is woken once per step
     let (a, b) = rayon::join(
-        || pair_pass(&store, &mut lists.pairs, &table, opt),
+        || pair_pass_with_rolling(&store, &mut lists.pairs, &table, opt, rolling),
         || wall_pass(&store, &mut lists.walls, &walls, &table, opt),
     );
     counters.step_max_overlap_ratio = a.max(0.5 * b);
@@ -98,6 +105,7 @@ pub fn cohesion_contacts(
 
 /// Rolling resistance by the run's [`RollingSettings`] (constant torque, eq. 1.22–1.23,
 /// or EPSD), the default settings when the resource is absent.
+#[allow(clippy::too_many_arguments)]
 pub fn rolling_resistance(
     store: Res<ParticleStore>,
     mut lists: ResMut<ContactLists>,
@@ -106,8 +114,10 @@ pub fn rolling_resistance(
     time: Res<SimTime>,
     priming: Res<Priming>,
     settings: Option<Res<RollingSettings>>,
+    physics: Res<PhysicsSettings>,
 ) {
     let lists = &mut *lists;
+    let pairs_done = pairs_in_lsd_pass(settings.as_deref(), physics.cohesion);
     // Under Verlet the force stage sees the predicted spin ω + h α, and the couple is
     // applied once as h C / I (integrate.rs), so the full-step cap stops it exactly.
     let dt = if priming.0 { 0.0 } else { time.dt };
@@ -120,5 +130,6 @@ pub fn rolling_resistance(
         &table,
         &settings,
         dt,
+        pairs_done,
     );
 }
