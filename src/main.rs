@@ -139,6 +139,11 @@ enum Command {
         /// Rebuild study.md, study.csv and study.png from the runs' folders without running.
         #[arg(long)]
         collect: bool,
+        /// Run only the rungs whose index ≡ I (mod N), e.g. `--shard $SLURM_ARRAY_TASK_ID/4`;
+        /// the first shard to need the shared fill runs it, the others wait; `--collect`
+        /// tabulates all shards afterwards.
+        #[arg(long, conflicts_with = "collect")]
+        shard: Option<String>,
     },
     /// Draw one frame of a run's VTK series (DIR/vtk/) as a PNG, without a display: the
     /// vessel cut open, the blade and the particles coloured by speed.
@@ -430,6 +435,7 @@ fn real_main(cli: Cli) -> anyhow::Result<ExitCode> {
             threads,
             out,
             collect,
+            shard,
         } => {
             let opts = powdersim::study::StudyOptions {
                 file: study,
@@ -437,6 +443,9 @@ fn real_main(cli: Cli) -> anyhow::Result<ExitCode> {
                 threads,
                 out,
                 collect,
+                shard: shard
+                    .map(|s| powdersim::sweep::Shard::parse(&s))
+                    .transpose()?,
                 exe: std::env::current_exe()?,
                 interrupt: Arc::new(AtomicBool::new(false)),
             };

@@ -23,6 +23,7 @@ fn opts(file: &Path, out: &Path) -> StudyOptions {
         threads: Some(1),
         out: Some(out.to_path_buf()),
         collect: false,
+        shard: None,
         exe: PathBuf::from(EXE),
         interrupt: Arc::new(AtomicBool::new(false)),
     }
@@ -176,6 +177,59 @@ fn shared_fill_reference_and_noise_rungs() {
     assert!(md.contains("`max_overlap_ratio` run-to-run sd"), "{md}");
 }
 
+/// Two shards run at once (the shared fill run once, by whichever takes its lock), then
+/// `--collect`: the same table as one unsharded study, rung for rung.
+#[test]
+fn shards_and_collect_equal_one_unsharded_study() {
+    use powdersim::sweep::Shard;
+    let dir = tempfile::tempdir().unwrap();
+    let file = tiny_fill_study(dir.path());
+    let whole = run(&opts(&file, &dir.path().join("whole"))).unwrap();
+    let out = dir.path().join("sharded");
+    let reports: Vec<StudyReport> = std::thread::scope(|s| {
+        let handles: Vec<_> = (0..2)
+            .map(|i| {
+                let (file, out) = (&file, &out);
+                s.spawn(move || {
+                    let o = StudyOptions {
+                        jobs: Some(1),
+                        shard: Some(Shard { index: i, count: 2 }),
+                        ..opts(file, out)
+                    };
+                    run(&o).unwrap()
+                })
+            })
+            .collect();
+        handles.into_iter().map(|h| h.join().unwrap()).collect()
+    });
+    // each shard ran its own rungs (index ≡ i mod 2), all of them, and none of the other's
+    for (i, r) in reports.iter().enumerate() {
+        let own = (0..whole.rungs).filter(|k| k % 2 == i).count();
+        assert_eq!(
+            r.outcome,
+            powdersim::sweep::runner::Outcome {
+                completed: own,
+                ..Default::default()
+            },
+            "shard {i}/2"
+        );
+    }
+    assert!(!out.join(powdersim::study::shard::LOCK).exists());
+    let collected = run(&StudyOptions {
+        collect: true,
+        ..opts(&file, &out)
+    })
+    .unwrap();
+    assert_eq!(collected.table.rows.len(), whole.table.rows.len());
+    for (a, b) in collected.table.rows.iter().zip(&whole.table.rows) {
+        assert_eq!((&a.name, &a.status), (&b.name, &b.status));
+        assert_eq!(a.metrics, b.metrics, "rung {}", a.name);
+        assert_eq!(a.errors, b.errors, "rung {}", a.name);
+    }
+    let (na, nb) = (&collected.table.noise, &whole.table.noise);
+    assert_eq!(format!("{na:?}"), format!("{nb:?}"));
+}
+
 #[test]
 fn pareto_front_of_a_hand_made_example() {
     // (wall time, |error|): A fast and coarse, B slow and fine, C beaten by A in both,
@@ -213,7 +267,7 @@ fn every_study_file_loads_and_plans() {
             ("study_ft4_quick.ron".to_string(), 20),
             ("study_ft4_quick_gap.ron".to_string(), 7),
             ("study_ft4_rolling_quick.ron".to_string(), 8),
-            ("study_ft4_rolling_shared.ron".to_string(), 6),
+            ("study_ft4_rolling_shared.ron".to_string(), 7),
             ("study_ft4_thesis.ron".to_string(), 9),
         ]
     );

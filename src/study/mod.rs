@@ -8,14 +8,16 @@
 //! - [`spec`]: the study file;
 //! - [`report`]: rows, errors, noise floor, Pareto front;
 //! - [`table`]: study.md and study.csv;
-//! - [`plot`]: the figure.
+//! - [`plot`]: the figure;
+//! - [`shard`]: `--shard I/N` and the shared fill's lock.
 
 pub mod plot;
 pub mod report;
+pub mod shard;
 pub mod spec;
 pub mod table;
 
-use crate::sweep::plan::PlannedRun;
+use crate::sweep::plan::{PlannedRun, Shard};
 use crate::sweep::runner;
 use crate::sweep::spec::{LoadedSweep, OrderedMap, Sweep, SweepMode};
 use serde_json::Value;
@@ -41,6 +43,9 @@ pub struct StudyOptions {
     pub out: Option<PathBuf>,
     /// Only rebuild the tables and the plot from the runs' folders.
     pub collect: bool,
+    /// Run only this shard's rungs (index ≡ I mod N); the shared fill is run by the
+    /// first invocation that needs it, the others wait for it.
+    pub shard: Option<Shard>,
     /// The binary that runs each rung.
     pub exe: PathBuf,
     /// Set by Ctrl-C.
@@ -134,7 +139,7 @@ fn shared_fill(
     let mut runs = crate::sweep::plan::plan(&sweep, out, &[])?;
     let mut run = runs.remove(0);
     run.dir = out.join("fill");
-    if !runner::is_done(&run) {
+    let mut run_fill = || -> anyhow::Result<()> {
         println!(
             "study {}: the shared fill (into {})",
             loaded.study.name,
@@ -148,7 +153,15 @@ fn shared_fill(
             ))
             .into());
         }
-    }
+        Ok(())
+    };
+    shard::with_fill_lock(
+        out,
+        &|| runner::is_done(&run),
+        &mut run_fill,
+        &ex.interrupt,
+        std::time::Duration::from_secs(2),
+    )?;
     let restart = std::path::absolute(run.dir.join("fill.restart.json"))?;
     if !restart.exists() {
         return Err(StudyError(format!(
@@ -206,11 +219,22 @@ pub fn run(opts: &StudyOptions) -> anyhow::Result<StudyReport> {
         Ok(t)
     };
     if !opts.collect {
-        let (done, todo): (Vec<&PlannedRun>, Vec<&PlannedRun>) =
-            runs.iter().partition(|r| runner::is_done(r));
+        let (done, todo): (Vec<&PlannedRun>, Vec<&PlannedRun>) = runs
+            .iter()
+            .filter(|r| opts.shard.is_none_or(|s| s.takes(r.set.index)))
+            .partition(|r| runner::is_done(r));
         outcome.skipped = done.len();
+        let shard = opts
+            .shard
+            .map(|s| {
+                format!(
+                    ", shard {}/{} (index ≡ {} mod {})",
+                    s.index, s.count, s.index, s.count
+                )
+            })
+            .unwrap_or_default();
         println!(
-            "study {}: {} rungs; {} to run ({} completed before), {jobs} at a time, {} thread(s) each",
+            "study {}: {} rungs{shard}; {} to run here ({} completed before), {jobs} at a time, {} thread(s) each",
             loaded.study.name,
             runs.len(),
             todo.len(),
