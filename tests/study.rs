@@ -177,6 +177,65 @@ fn shared_fill_reference_and_noise_rungs() {
     assert!(md.contains("`max_overlap_ratio` run-to-run sd"), "{md}");
 }
 
+/// Noise rungs with `fill_seed`: each starts from a fill made like the shared fill but
+/// with its seed (OUT/fill_seedN, run once), not from a fill of its own rung's settings.
+#[test]
+fn seeded_fills_are_made_like_the_shared_fill() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(tiny_fill_study(dir.path()))
+        .unwrap()
+        .replace(
+            r#"(name: "seed2", noise: true, set: {"seed": 2}),"#,
+            r#"(name: "seed2", noise: true, fill_seed: Some(2)),"#,
+        )
+        .replace(
+            r#"(name: "seed3", noise: true, set: {"seed": 3}),"#,
+            r#"(name: "seed3", noise: true, fill_seed: Some(3)),
+        (name: "seed3_again", noise: true, fill_seed: Some(3), set: {"time.duration": 0.002}),"#,
+        );
+    assert!(text.contains("fill_seed: Some(2)"), "{text}");
+    let file = dir.path().join("seeded.study.ron");
+    std::fs::write(&file, text).unwrap();
+    let out = dir.path().join("out");
+    let r = run(&opts(&file, &out)).unwrap();
+    let read = |p: PathBuf| -> serde_json::Value {
+        serde_json::from_slice(
+            &std::fs::read(&p).unwrap_or_else(|e| panic!("{}: {e}", p.display())),
+        )
+        .unwrap()
+    };
+    let shared = read(out.join("fill/scenario.json"));
+    for seed in [2u64, 3] {
+        let fill = read(out.join(format!("fill_seed{seed}/scenario.json")));
+        assert_eq!(fill["seed"], seed, "the seeded fill ran with its seed");
+        // the same procedure as the shared fill: only the seed differs
+        let mut same = fill.clone();
+        same["seed"] = shared["seed"].clone();
+        assert_eq!(
+            same, shared,
+            "fill_seed{seed} differs from the shared fill beyond its seed"
+        );
+    }
+    for name in ["seed2", "seed3", "seed3_again"] {
+        assert_eq!(row(&r, name).status, "completed", "{name}");
+    }
+    // the rungs started from their seeded fill's restart, the seed-3 fill ran once
+    let mut starts = Vec::new();
+    for e in std::fs::read_dir(out.join("runs")).unwrap() {
+        let sc = std::fs::read_to_string(e.unwrap().path().join("scenario.json")).unwrap();
+        for key in ["fill_seed2", "fill_seed3", "/fill/"] {
+            if sc.contains(key) {
+                starts.push(key);
+            }
+        }
+    }
+    starts.sort();
+    assert_eq!(
+        starts,
+        vec!["/fill/", "/fill/", "fill_seed2", "fill_seed3", "fill_seed3"]
+    );
+}
+
 /// Two shards run at once (the shared fill run once, by whichever takes its lock), then
 /// `--collect`: the same table as one unsharded study, rung for rung.
 #[test]
@@ -285,6 +344,18 @@ fn load_error(text: &str) -> String {
 
 #[test]
 fn bad_study_files_are_refused_clearly() {
+    let base = scenarios().join("fill_quick.ron").display().to_string();
+    let e = load_error(&format!(
+        r#"Study(base: {base:?}, out: "o", shared_fill: Some((set: {{}})), rungs: [(name: "a", shared_fill: true, fill_seed: Some(2)), (name: "b")], reference: Rung("a"), metrics: ["steps"])"#
+    ));
+    assert!(e.contains("rung \"a\"") && e.contains("not both"), "{e}");
+    let e = load_error(&format!(
+        r#"Study(base: {base:?}, out: "o", rungs: [(name: "a", fill_seed: Some(2)), (name: "b")], reference: Rung("a"), metrics: ["steps"])"#
+    ));
+    assert!(
+        e.contains("fill_seed") && e.contains("shared_fill: Some"),
+        "{e}"
+    );
     let base = scenarios().join("collision_pair.ron").display().to_string();
     let e = load_error(&format!(
         r#"Study(base: {base:?}, out: "o", rungs: [(name: "a", set: {{}})], reference: Rung("finest"), metrics: ["restitution"])"#

@@ -90,12 +90,39 @@ fn as_sweep(
     }
 }
 
-/// Plans every rung (checking its overrides against the base); rungs on the shared fill
-/// start from `fill_restart` when it is given.
+/// The fills a study's rungs start from: the shared fill (key None) and the seeded fills
+/// (key Some(seed)), each its restart file.
+pub type Fills = std::collections::BTreeMap<Option<u64>, PathBuf>;
+
+/// The fills the rungs need (None: the shared fill; Some(seed): a seeded one).
+fn needed_fills(loaded: &spec::LoadedStudy) -> Vec<Option<u64>> {
+    let mut keys: Vec<Option<u64>> = loaded
+        .rungs
+        .iter()
+        .filter_map(|r| {
+            if r.shared_fill {
+                Some(None)
+            } else {
+                r.fill_seed.map(Some)
+            }
+        })
+        .collect();
+    keys.sort();
+    keys.dedup();
+    keys
+}
+
+/// The folder of a fill: OUT/fill, or OUT/fill_seedN.
+fn fill_dir(out: &Path, seed: Option<u64>) -> PathBuf {
+    out.join(seed.map_or("fill".to_string(), |s| format!("fill_seed{s}")))
+}
+
+/// Plans every rung (checking its overrides against the base); rungs on a fill start
+/// from its restart file in `fills` when they are given.
 fn plan_rungs(
     loaded: &spec::LoadedStudy,
     out: &Path,
-    fill_restart: Option<&Path>,
+    fills: Option<&Fills>,
 ) -> anyhow::Result<Vec<PlannedRun>> {
     let sets = loaded
         .rungs
@@ -104,10 +131,15 @@ fn plan_rungs(
         .collect();
     let mut runs =
         crate::sweep::plan::plan(&as_sweep(loaded, sets, &OrderedMap::default()), out, &[])?;
-    if let Some(restart) = fill_restart {
+    if let Some(fills) = fills {
         let base = crate::scenario::load(&loaded.base, &[])?;
         for (run, rung) in runs.iter_mut().zip(&loaded.rungs) {
-            if rung.shared_fill {
+            let key = if rung.shared_fill {
+                Some(None)
+            } else {
+                rung.fill_seed.map(Some)
+            };
+            if let Some(restart) = key.and_then(|k| fills.get(&k)) {
                 run.overrides.push(format!(
                     "particles={}",
                     serde_json::json!({ "Restart": restart.display().to_string() })
@@ -128,21 +160,29 @@ fn plan_rungs(
     Ok(runs)
 }
 
-/// Runs the shared fill once (skipped when done) and returns its restart file.
+/// Runs a fill once (skipped when done) and returns its restart file: the shared fill
+/// (`seed` None) or one made the same way with another seed.
 fn shared_fill(
     loaded: &spec::LoadedStudy,
     out: &Path,
     ex: &runner::Executor,
+    seed: Option<u64>,
 ) -> anyhow::Result<PathBuf> {
-    let fill = loaded.study.shared_fill.clone().unwrap_or_default();
+    let mut fill = loaded.study.shared_fill.clone().unwrap_or_default();
+    if let Some(s) = seed {
+        fill.set.0.push(("seed".to_string(), Value::from(s)));
+    }
     let sweep = as_sweep(loaded, vec![OrderedMap::default()], &fill.set);
     let mut runs = crate::sweep::plan::plan(&sweep, out, &[])?;
     let mut run = runs.remove(0);
-    run.dir = out.join("fill");
+    run.dir = fill_dir(out, seed);
     let mut run_fill = || -> anyhow::Result<()> {
         println!(
-            "study {}: the shared fill (into {})",
+            "study {}: the fill {} (into {})",
             loaded.study.name,
+            seed.map_or("shared by the rungs".to_string(), |s| format!(
+                "with seed {s}"
+            )),
             run.dir.display()
         );
         let o = runner::execute(ex, vec![&run], &|| {});
@@ -157,6 +197,7 @@ fn shared_fill(
     };
     shard::with_fill_lock(
         out,
+        &run.dir.file_name().unwrap_or_default().to_string_lossy(),
         &|| runner::is_done(&run),
         &mut run_fill,
         &ex.interrupt,
@@ -204,14 +245,18 @@ pub fn run(opts: &StudyOptions) -> anyhow::Result<StudyReport> {
         interrupt: opts.interrupt.clone(),
     };
     let mut outcome = runner::Outcome::default();
-    let uses_fill = loaded.rungs.iter().any(|r| r.shared_fill);
-    if uses_fill {
-        let restart = if opts.collect {
-            std::path::absolute(out.join("fill").join("fill.restart.json"))?
-        } else {
-            shared_fill(&loaded, &out, &ex)?
-        };
-        runs = plan_rungs(&loaded, &out, Some(&restart))?;
+    let needed = needed_fills(&loaded);
+    if !needed.is_empty() {
+        let mut fills = Fills::new();
+        for seed in needed {
+            let restart = if opts.collect {
+                std::path::absolute(fill_dir(&out, seed).join("fill.restart.json"))?
+            } else {
+                shared_fill(&loaded, &out, &ex, seed)?
+            };
+            fills.insert(seed, restart);
+        }
+        runs = plan_rungs(&loaded, &out, Some(&fills))?;
     }
     let tabulate = || -> anyhow::Result<report::StudyTable> {
         let t = report::build(&loaded, &runs, &noise);

@@ -1,8 +1,8 @@
 //! Sharded studies (`powdersim study FILE --shard I/N`, e.g. one Slurm array task per
 //! shard): a shard runs the rungs whose index ≡ I (mod N), as `sweep --shard` does, and
 //! `--collect` tabulates them all afterwards. The shared fill, which every rung on it
-//! needs, is run once: by whichever invocation takes its lock (`OUT/fill.lock`) first,
-//! while the others wait for it to complete.
+//! needs, is run once: by whichever invocation takes its lock (`OUT/fill.lock`, and
+//! `OUT/fill_seedN.lock` for a seeded fill) first, while the others wait for it.
 
 use super::StudyError;
 use std::io::Write;
@@ -10,7 +10,7 @@ use std::path::Path;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Duration;
 
-/// The lock file, in the study's output folder.
+/// The shared fill's lock file, in the study's output folder.
 pub const LOCK: &str = "fill.lock";
 
 /// This host's name (for the lock's owner line), or "unknown".
@@ -35,11 +35,12 @@ fn is_stale(lock: &Path) -> bool {
     }
 }
 
-/// Runs `run_fill` under the lock in `out` unless `is_done()`; while another
+/// Runs `run_fill` under the lock `OUT/NAME.lock` unless `is_done()`; while another
 /// invocation holds the lock, polls every `poll` until the fill is done (or the lock is
 /// released without it, then tries to take it itself).
 pub fn with_fill_lock(
     out: &Path,
+    name: &str,
     is_done: &dyn Fn() -> bool,
     run_fill: &mut dyn FnMut() -> anyhow::Result<()>,
     interrupt: &AtomicBool,
@@ -51,7 +52,7 @@ pub fn with_fill_lock(
             out.display()
         )
     })?;
-    let lock = out.join(LOCK);
+    let lock = out.join(format!("{name}.lock"));
     let mut announced = false;
     loop {
         if is_done() {
@@ -117,6 +118,7 @@ mod tests {
                 s.spawn(|| {
                     with_fill_lock(
                         dir.path(),
+                        "fill",
                         &|| done.load(Ordering::SeqCst),
                         &mut || {
                             runs.fetch_add(1, Ordering::SeqCst);
@@ -147,6 +149,7 @@ mod tests {
         let mut ran = false;
         with_fill_lock(
             dir.path(),
+            "fill",
             &|| false,
             &mut || {
                 ran = true;
@@ -161,6 +164,7 @@ mod tests {
         std::fs::write(dir.path().join(LOCK), "pid 1 on another-host\n").unwrap();
         let e = with_fill_lock(
             dir.path(),
+            "fill",
             &|| false,
             &mut || panic!("took another host's lock"),
             &AtomicBool::new(true),

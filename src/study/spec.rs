@@ -88,6 +88,11 @@ pub struct Rung {
     /// Start from the shared fill.
     #[serde(default)]
     pub shared_fill: bool,
+    /// Start from a fill made like the shared fill but with this seed (run once into
+    /// OUT/fill_seedN and shared by the rungs that name the same seed): the noise floor
+    /// of fills made the same way as the one the dt rungs share.
+    #[serde(default)]
+    pub fill_seed: Option<u64>,
     /// A noise-floor run (same settings, another seed): its values give the spread, it
     /// is left out of the Pareto front and the plot.
     #[serde(default)]
@@ -132,6 +137,8 @@ pub struct RungPlan {
     pub set: Vec<(String, Value)>,
     /// Starts from the shared fill.
     pub shared_fill: bool,
+    /// Starts from the shared fill's procedure with this seed.
+    pub fill_seed: Option<u64>,
     /// A noise-floor run.
     pub noise: bool,
 }
@@ -174,6 +181,7 @@ pub fn rungs(s: &Study) -> Vec<RungPlan> {
                     ),
                     set,
                     shared_fill: l.shared_fill,
+                    fill_seed: None,
                     noise: false,
                 });
             }
@@ -183,6 +191,7 @@ pub fn rungs(s: &Study) -> Vec<RungPlan> {
         name: r.name.clone(),
         set: r.set.0.clone(),
         shared_fill: r.shared_fill,
+        fill_seed: r.fill_seed,
         noise: r.noise,
     }));
     out
@@ -307,6 +316,21 @@ pub fn check(s: &Study, rungs: &[RungPlan]) -> Result<(), String> {
             "some rungs have shared_fill: true but there is no `shared_fill: Some((set: {...}))`"
                 .into(),
         );
+    }
+    if let Some(r) = rungs.iter().find(|r| r.fill_seed.is_some()) {
+        if r.shared_fill {
+            return Err(format!(
+                "rung {:?}: give either shared_fill: true or fill_seed: Some(N), not both",
+                r.name
+            ));
+        }
+        if s.shared_fill.is_none() {
+            return Err(format!(
+                "rung {:?}: fill_seed: Some(N) makes a fill like the shared fill, but there is no \
+                 `shared_fill: Some((set: {{...}}))`",
+                r.name
+            ));
+        }
     }
     match &s.noise {
         Some(Noise::Rungs) if rungs.iter().filter(|r| r.noise).count() < 2 => {
