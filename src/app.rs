@@ -99,7 +99,11 @@ pub fn build(loaded: &LoadedScenario) -> Result<BuiltApp, ScenarioError> {
     app.add_plugins(CorePlugin {
         dt,
         neighbour: NeighbourSettings {
-            skin: s.neighbour.skin_over_rmin * rmin,
+            // a restart continues with the skin of the run that wrote it
+            skin: restart_file
+                .as_ref()
+                .and_then(|r| r.neighbour_skin)
+                .unwrap_or(s.neighbour.skin_over_rmin * rmin),
             rule: s.neighbour.rebuild,
         },
         physics,

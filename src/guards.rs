@@ -17,7 +17,7 @@ pub const SNAPSHOT_EVERY: u64 = 2000;
 pub const ENERGY_GROWTH_WARN: f64 = 0.01;
 
 /// What the guards saw during a run (reported in summary.json).
-#[derive(Clone, Debug, Default, serde::Serialize)]
+#[derive(Clone, Debug, Default, serde::Serialize, serde::Deserialize)]
 pub struct GuardReport {
     /// Steps whose deepest contact was beyond `guards.overlap_warn`.
     pub overlap_warning_steps: u64,
@@ -27,6 +27,17 @@ pub struct GuardReport {
     pub energy_growth: Option<f64>,
     /// The restart file written from the last good state when the run failed.
     pub restart_before_failure: Option<String>,
+}
+
+/// What of the guards' state a resumed run continues with.
+#[derive(Clone, Debug, Default, serde::Serialize, serde::Deserialize)]
+pub struct GuardResume {
+    /// The total energy at the first check (undamped gfx runs).
+    pub energy0: Option<f64>,
+    /// Whether the energy warning was given.
+    pub energy_warned: bool,
+    /// The report so far.
+    pub report: GuardReport,
 }
 
 /// The guards' state through one run.
@@ -40,6 +51,24 @@ pub struct RunGuards {
     pub first_step_hint: Option<String>,
     /// What has been seen so far.
     pub report: GuardReport,
+}
+
+impl RunGuards {
+    /// The state a resumed run continues with.
+    pub fn resume_state(&self) -> GuardResume {
+        GuardResume {
+            energy0: self.energy0,
+            energy_warned: self.energy_warned,
+            report: self.report.clone(),
+        }
+    }
+
+    /// Continues from a saved state.
+    pub fn restore(&mut self, r: &GuardResume) {
+        self.energy0 = r.energy0;
+        self.energy_warned = r.energy_warned;
+        self.report = r.report.clone();
+    }
 }
 
 /// Whether nothing in the scenario dissipates energy (every restitution 1, no friction,

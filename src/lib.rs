@@ -18,6 +18,7 @@ pub mod outputs;
 pub mod plot;
 pub mod render;
 pub mod restart_file;
+pub mod resume;
 pub mod run;
 pub mod scenario;
 pub mod simulation;

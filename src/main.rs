@@ -39,6 +39,10 @@ enum Command {
         /// Run even if `check` finds the time step unsafe.
         #[arg(long)]
         force: bool,
+        /// Continue the run in --out from its restart.json and run_state.json (a run
+        /// killed or interrupted midway; give the same scenario and --set as its start).
+        #[arg(long)]
+        resume: bool,
     },
     /// Validate a scenario without running it.
     Check {
@@ -215,6 +219,7 @@ fn real_main(cli: Cli) -> anyhow::Result<ExitCode> {
             threads,
             quiet,
             force,
+            resume,
         } => {
             let loaded = powdersim::scenario::load(&scenario, &sets)?;
             let report = powdersim::check::check(&loaded);
@@ -238,7 +243,19 @@ fn real_main(cli: Cli) -> anyhow::Result<ExitCode> {
                 progress: !quiet,
                 interrupt,
             };
-            let s = with_pool(threads, || powdersim::run::run(loaded, &opts))??;
+            let s = with_pool(threads, || {
+                if resume {
+                    powdersim::run::resume(loaded, &opts)
+                } else {
+                    powdersim::run::run(loaded, &opts)
+                }
+            })??;
+            for r in &s.resumed_from {
+                println!(
+                    "resumed from t = {:.6} s (step {} of the main run)",
+                    r.time_s, r.step
+                );
+            }
             println!(
                 "{}: {} after {} steps ({:.4} s simulated) in {:.1} s wall, {:.3e} particle-steps/s on {} threads",
                 s.scenario, s.status, s.steps, s.simulated_time, s.wall_seconds, s.particle_steps_per_second, s.threads

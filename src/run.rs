@@ -37,7 +37,7 @@ pub struct RunOptions {
 }
 
 /// What ended the fill's settling.
-#[derive(Clone, Debug, Serialize, PartialEq)]
+#[derive(Clone, Debug, Serialize, serde::Deserialize, PartialEq)]
 pub struct FillReport {
     /// "kinetic_energy", "kinetic_energy+compaction" (both criteria of
     /// `particles.settle` with `compaction_rate`), "max_time" or "interrupted".
@@ -127,6 +127,9 @@ pub struct Summary {
     /// The collision probe's figures, when the scenario has the Collision tester.
     #[serde(flatten)]
     pub collision: Option<crate::collision_report::CollisionReport>,
+    /// Where the run was resumed (`run --resume`), in order; absent when it ran through.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub resumed_from: Vec<crate::resume::ResumedFrom>,
     /// (VTK frames, EnSight steps) written; not in summary.json (its format is fixed).
     #[serde(skip)]
     pub visual_frames: (usize, usize),
@@ -140,19 +143,70 @@ fn output_failure(e: &OutputError) -> String {
 /// Runs a scenario to the end (or to an interrupt) and writes every output into
 /// `opts.out`. Returns the summary.
 pub fn run(loaded: LoadedScenario, opts: &RunOptions) -> anyhow::Result<Summary> {
+    run_from(loaded, opts, None)
+}
+
+/// Continues the run in `opts.out` from its restart.json and run_state.json
+/// ([`crate::resume`]); `loaded` must be the scenario it was started with.
+pub fn resume(mut loaded: LoadedScenario, opts: &RunOptions) -> anyhow::Result<Summary> {
+    let restart = opts.out.join("restart.json");
+    let file = crate::restart_file::read_restart(&restart).map_err(|e| {
+        anyhow::anyhow!("{e} (--resume continues from the run folder's restart.json)")
+    })?;
+    let started_with = serde_json::to_value(&loaded.scenario)?;
+    let (states, state) = crate::resume::read(&opts.out, &started_with, file.time.step)?;
+    if loaded.scenario.output.vtk.is_some() || loaded.scenario.output.ensight.is_some() {
+        return Err(crate::scenario::ScenarioError(format!(
+            "{}: --resume does not continue VTK or EnSight series yet (output.vtk / output.ensight are set): \
+             run again from the start, or without them",
+            opts.out.display()
+        ))
+        .into());
+    }
+    loaded.scenario.particles = ParticleSource::Restart(restart.display().to_string());
+    // the step the run was made with (a CollisionFraction or Stable step worked out
+    // from the restart's particles could differ from the one worked out from the fill)
+    loaded.scenario.time.dt = crate::scenario::DtSpec::Fixed(file.time.dt);
+    run_from(loaded, opts, Some((states, state, started_with)))
+}
+
+/// A resumed run's saved state and the scenario it was started with.
+type Resumed = (
+    crate::resume::RunStateFile,
+    crate::resume::RunState,
+    serde_json::Value,
+);
+
+/// [`run`], or with `resumed` the continuation of a run from its state.
+fn run_from(
+    loaded: LoadedScenario,
+    opts: &RunOptions,
+    resumed: Option<Resumed>,
+) -> anyhow::Result<Summary> {
     std::fs::create_dir_all(&opts.out).map_err(|e| {
         anyhow::anyhow!(
             "{}: cannot create the output folder: {e} (choose a writable --out)",
             opts.out.display()
         )
     })?;
+    let started_with = match &resumed {
+        Some((_, _, s)) => s.clone(),
+        None => serde_json::to_value(&loaded.scenario)?,
+    };
     let mut sim = Simulation::new(loaded)?;
     let scenario = sim.loaded.scenario.clone();
     let dt = sim.built.dt;
-    let mut log_file = LogWriter::create(&opts.out.join("log.csv"))?;
+    let mut log_file = match &resumed {
+        Some((_, s, _)) => LogWriter::resume(&opts.out.join("log.csv"), s.log_rows)?,
+        None => LogWriter::create(&opts.out.join("log.csv"))?,
+    };
+    let (mut states_file, resumed) = match resumed {
+        Some((f, s, _)) => (Some(f), Some(s)),
+        None => (None, None),
+    };
 
     // Fill, settle, split.
-    let mut fill = None;
+    let mut fill = resumed.as_ref().and_then(|s| s.fill.clone());
     if let ParticleSource::Fill(f) = &scenario.particles {
         if sim.world().resource::<PhysicsSettings>().integrator == Integrator::Verlet {
             sim.prime();
@@ -212,7 +266,7 @@ pub fn run(loaded: LoadedScenario, opts: &RunOptions) -> anyhow::Result<Summary>
     }
 
     // Main run.
-    let particles_initial = sim.particle_count();
+    let mut particles_initial = sim.particle_count();
     if let Some(mut s) = sim
         .world()
         .get_resource_mut::<powdersim_systems::ft4::sampler::Ft4Sampler>()
@@ -235,6 +289,20 @@ pub fn run(loaded: LoadedScenario, opts: &RunOptions) -> anyhow::Result<Summary>
         .get_resource::<powdersim_systems::ft4::sampler::Ft4Sampler>()
         .and_then(|s| s.programme.as_ref().map(|p| p.split_events().into()))
         .unwrap_or_default();
+    let mut resumed_from = Vec::new();
+    if let Some(s) = &resumed {
+        particles_initial = s.particles_initial;
+        (bed_mass, bed_state) = (s.bed_mass, s.bed_state);
+        crate::resume::restore_world(sim.world(), s);
+        // the splits up to the restart's time were done before it was written
+        let t = sim.world().resource::<SimTime>().t;
+        splits.retain(|&(at, _)| at > t);
+        resumed_from = s.resumed_from.clone();
+        resumed_from.push(crate::resume::ResumedFrom {
+            time_s: t,
+            step: s.steps,
+        });
+    }
     let steps_total = (scenario.time.duration / dt).round() as u64;
     let restart_every = scenario
         .output
@@ -248,8 +316,11 @@ pub fn run(loaded: LoadedScenario, opts: &RunOptions) -> anyhow::Result<Summary>
     let mut status = "completed".to_string();
     // a visual output that cannot be written stops the run, but the state is sound
     let mut output_failed = false;
-    let mut steps = 0u64;
+    let mut steps = resumed.as_ref().map_or(0, |s| s.steps);
     let mut guards = crate::guards::RunGuards::new(&scenario, &mut sim);
+    if let Some(s) = &resumed {
+        guards.restore(&s.guards);
+    }
     guards.checkpoint(&mut sim);
     let entering: Vec<&str> = scenario
         .walls
@@ -265,8 +336,41 @@ pub fn run(loaded: LoadedScenario, opts: &RunOptions) -> anyhow::Result<Summary>
             f.bed_top
         ));
     }
-    let mut particle_steps = 0f64;
-    let mut n_now = particles_initial;
+    let mut particle_steps = resumed.as_ref().map_or(0.0, |s| s.particle_steps);
+    let wall_before = resumed.as_ref().map_or(0.0, |s| s.wall_seconds);
+    let mut n_now = sim.particle_count();
+    let t_col = match &resumed {
+        Some(s) => s.t_col,
+        None => sim.built.t_col,
+    };
+    // the driver's state and then the restart file of the same step
+    let mut checkpoint =
+        |sim: &mut Simulation,
+         log_file: &mut LogWriter,
+         guards: &crate::guards::RunGuards,
+         (steps, particle_steps): (u64, f64),
+         (bed_mass, bed_state): (f64, Option<powdersim_systems::bed::BedState>)|
+         -> anyhow::Result<()> {
+            log_file.drain(sim.world())?;
+            let state = crate::resume::capture(
+                sim.world(),
+                crate::resume::DriverState {
+                    steps,
+                    particle_steps,
+                    wall_seconds: wall_before + start.elapsed().as_secs_f64(),
+                    particles_initial,
+                    t_col,
+                    log_rows: log_file.rows,
+                    fill: fill.clone(),
+                    bed_mass,
+                    bed_state,
+                    guards: guards.resume_state(),
+                    resumed_from: resumed_from.clone(),
+                },
+            );
+            crate::resume::write(&opts.out, &started_with, &mut states_file, state)?;
+            sim.write_restart(&restart_path)
+        };
     // the other workers poll for the step's parallel loops instead of sleeping
     crate::workers::with_workers_polling(|| -> anyhow::Result<()> {
         while steps < steps_total {
@@ -298,7 +402,13 @@ pub fn run(loaded: LoadedScenario, opts: &RunOptions) -> anyhow::Result<Summary>
                 break;
             }
             if restart_every.is_some_and(|k| steps.is_multiple_of(k)) {
-                sim.write_restart(&restart_path)?;
+                checkpoint(
+                    &mut sim,
+                    &mut log_file,
+                    &guards,
+                    (steps, particle_steps),
+                    (bed_mass, bed_state),
+                )?;
             }
             if let Err(e) = outputs.after_step(sim.world(), steps) {
                 (status, output_failed) = (output_failure(&e), true);
@@ -307,11 +417,8 @@ pub fn run(loaded: LoadedScenario, opts: &RunOptions) -> anyhow::Result<Summary>
         }
         Ok(())
     })?;
-    let wall = start.elapsed().as_secs_f64();
+    let wall = wall_before + start.elapsed().as_secs_f64();
     bar.finish_and_clear();
-    sim.world()
-        .run_system_cached(powdersim_systems::stats::log_final_row)
-        .map_err(|e| anyhow::anyhow!("internal error logging the final state: {e}"))?;
     let visual_frames = match outputs.finish() {
         Ok(counts) => counts,
         Err(e) => {
@@ -322,11 +429,17 @@ pub fn run(loaded: LoadedScenario, opts: &RunOptions) -> anyhow::Result<Summary>
         }
     };
     let context = |status: &str| format!("the run ended with status '{status}'");
-    log_file
-        .drain(sim.world())
-        .map_err(|e| e.context(context(&status)))?;
+    // the last restart file (and its state) before the final log row, so that a run
+    // resumed from it logs what an uninterrupted run logs
     if !status.starts_with("failed") || output_failed {
-        if let Err(e) = sim.write_restart(&restart_path) {
+        let written = checkpoint(
+            &mut sim,
+            &mut log_file,
+            &guards,
+            (steps, particle_steps),
+            (bed_mass, bed_state),
+        );
+        if let Err(e) = written {
             if !output_failed {
                 return Err(e);
             }
@@ -335,6 +448,12 @@ pub fn run(loaded: LoadedScenario, opts: &RunOptions) -> anyhow::Result<Summary>
     } else if let Some(p) = guards.write_before_failure(&restart_path)? {
         status = format!("{status}; the last good state is in {}", p.display());
     }
+    sim.world()
+        .run_system_cached(powdersim_systems::stats::log_final_row)
+        .map_err(|e| anyhow::anyhow!("internal error logging the final state: {e}"))?;
+    log_file
+        .drain(sim.world())
+        .map_err(|e| e.context(context(&status)))?;
     write_timings(sim.world(), &opts.out.join("timing.csv"), wall)
         .map_err(|e| e.context(context(&status)))?;
     let experiment = match &scenario.tester {
@@ -394,8 +513,8 @@ pub fn run(loaded: LoadedScenario, opts: &RunOptions) -> anyhow::Result<Summary>
         particles_lost: counters.particles_lost,
         steps,
         dt,
-        t_col: sim.built.t_col,
-        dt_over_t_col: sim.built.t_col.map(|t| dt / t),
+        t_col,
+        dt_over_t_col: t_col.map(|t| dt / t),
         simulated_time: time.t,
         wall_seconds: wall,
         particle_steps_per_second: if wall > 0.0 {
@@ -410,6 +529,7 @@ pub fn run(loaded: LoadedScenario, opts: &RunOptions) -> anyhow::Result<Summary>
         fill,
         restart: restart_path.display().to_string(),
         guards: guards.report,
+        resumed_from,
         visual_frames,
     };
     write_atomic(
@@ -424,6 +544,8 @@ pub fn run(loaded: LoadedScenario, opts: &RunOptions) -> anyhow::Result<Summary>
 struct LogWriter {
     file: std::io::BufWriter<std::fs::File>,
     path: PathBuf,
+    /// Rows written after the header.
+    rows: u64,
 }
 
 impl LogWriter {
@@ -442,6 +564,38 @@ impl LogWriter {
         Ok(LogWriter {
             file,
             path: path.to_path_buf(),
+            rows: 0,
+        })
+    }
+
+    /// Reopens a log for a resumed run, keeping its header and first `rows` rows (those
+    /// written up to the restart file; the rest are logged again).
+    fn resume(path: &Path, rows: u64) -> anyhow::Result<Self> {
+        let text = std::fs::read_to_string(path).map_err(|e| {
+            anyhow::anyhow!(
+                "{}: cannot read the log to resume it: {e} (run again from the start)",
+                path.display()
+            )
+        })?;
+        let kept: Vec<&str> = text.lines().take(rows as usize + 1).collect();
+        if kept.len() != rows as usize + 1 {
+            anyhow::bail!(
+                "{}: has {} rows, but the run state says {rows} were written (run again from the start)",
+                path.display(),
+                kept.len().saturating_sub(1)
+            );
+        }
+        let mut body = kept.join("\n");
+        body.push('\n');
+        crate::io::write_atomic(path, body.as_bytes())?;
+        let f = std::fs::OpenOptions::new()
+            .append(true)
+            .open(path)
+            .map_err(|e| anyhow::anyhow!("{}: cannot reopen the log: {e}", path.display()))?;
+        Ok(LogWriter {
+            file: std::io::BufWriter::new(f),
+            path: path.to_path_buf(),
+            rows,
         })
     }
 
@@ -465,6 +619,7 @@ impl LogWriter {
             .map_err(|e| {
                 anyhow::anyhow!("{}: write failed: {e} (disk full?)", self.path.display())
             })?;
+            self.rows += 1;
         }
         self.file.flush().map_err(|e| {
             anyhow::anyhow!("{}: write failed: {e} (disk full?)", self.path.display())

@@ -95,7 +95,7 @@ pub fn speeds(velocities: impl IntoIterator<Item = Vec3>) -> (f64, f64) {
 }
 
 /// The figures of a bed at one moment, m and m/s.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct BedState {
     /// Robust surface height ([`bed_surface`]), m.
     pub surface: f64,

@@ -101,6 +101,10 @@ pub struct RestartFile {
     /// Pose of each wall body at the last neighbour build (by body index).
     #[serde(default)]
     pub wall_poses_at_build: Vec<crate::walls::Pose>,
+    /// The neighbour skin of the run that wrote it, m: a run from this file uses it, so
+    /// that its lists (and so its sums) are those the writing run would have had.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub neighbour_skin: Option<f64>,
 }
 
 impl RestartFile {
@@ -265,6 +269,7 @@ pub fn capture(world: &mut World, scenario: &str) -> RestartFile {
         pairs,
         wall_contacts,
         wall_poses_at_build: world.resource::<WallStore>().pose_at_build.clone(),
+        neighbour_skin: Some(world.resource::<NeighbourSettings>().skin),
     }
 }
 

@@ -6,6 +6,7 @@ use crate::Vec3;
 
 fn file() -> RestartFile {
     RestartFile {
+        neighbour_skin: None,
         format: FORMAT.into(),
         version: VERSION,
         scenario: "t".into(),

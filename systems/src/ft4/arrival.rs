@@ -10,7 +10,7 @@ use crate::components::{Position, Radius, Velocity};
 use bevy_ecs::prelude::*;
 
 /// The bed when the blade arrived.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Arrival {
     /// Time of the sample, s.
     pub time: f64,
@@ -69,7 +69,14 @@ pub fn record_blade_arrival(
         return;
     }
     let s = sampler.samples[fresh.end - 1];
-    let particles: Vec<_> = q.iter().map(|(x, r, v)| (x.0, r.0, v.0)).collect();
+    let mut particles: Vec<_> = q.iter().map(|(x, r, v)| (x.0, r.0, v.0)).collect();
+    // a fixed order for the sums, whatever the entities' order (a run continued from a
+    // restart file spawns them anew)
+    particles.sort_by(|a, b| {
+        (a.0.x.total_cmp(&b.0.x))
+            .then(a.0.y.total_cmp(&b.0.y))
+            .then(a.0.z.total_cmp(&b.0.z))
+    });
     let now = measure(&particles, arrival.area, arrival.floor).map(|bed| Arrival {
         time: s.time,
         blade_height: s.height,

@@ -25,7 +25,7 @@
 use glam::DVec3;
 
 /// One sample of the blade's state and load (SI units).
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Ft4Sample {
     /// Time (s).
     pub time: f64,

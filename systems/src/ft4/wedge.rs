@@ -10,7 +10,9 @@ use crate::neighbour::walls::WallList;
 use bevy_ecs::prelude::*;
 
 /// The largest number of particles touching the blade and another body at one sample.
-#[derive(Resource, Clone, Copy, Debug, Default, PartialEq)]
+#[derive(
+    Resource, Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize,
+)]
 pub struct BladeWedging {
     /// Samples of the sampler already looked at.
     pub seen: usize,

@@ -1,0 +1,290 @@
+//! Continuing a run that was killed or interrupted: `powdersim run SCENARIO --out DIR
+//! --resume` (the same scenario and `--set` as the first start) continues from
+//! DIR/restart.json.
+//!
+//! The restart file holds the particles, contacts, walls and clock; what the driver and
+//! the FT4 tester gathered up to that step is in DIR/run_state.json, written before
+//! each restart file: the steps and wall time so far, the FT4 samples and the
+//! blade-arrival and wedging records, the log's cadence and the rows already in
+//! log.csv, the guards' counts, the fill's report and the bed figures the report uses.
+//! It keeps the states of the last two restart writes, so a run killed between writing
+//! the two files still finds the state of the restart file it has. A resumed run's log
+//! rows, FT4 series and final state equal an uninterrupted run's bit for bit
+//! (tests/resume.rs); summary.json lists where it was resumed.
+
+use crate::guards::GuardResume;
+use crate::io::write_atomic;
+use crate::run::FillReport;
+use crate::scenario::ScenarioError;
+use bevy_ecs::prelude::World;
+use powdersim_systems::bed::BedState;
+use powdersim_systems::ft4::arrival::Arrival;
+use powdersim_systems::ft4::arrival::BladeArrival;
+use powdersim_systems::ft4::energy::Ft4Sample;
+use powdersim_systems::ft4::programme::SegmentLabel;
+use powdersim_systems::ft4::sampler::Ft4Sampler;
+use powdersim_systems::ft4::wedge::BladeWedging;
+use powdersim_systems::resources::SimTime;
+use powdersim_systems::stats::LogSeries;
+use serde::{Deserialize, Serialize};
+use serde_json::Value;
+use std::path::Path;
+
+/// The file name, beside restart.json.
+pub const RUN_STATE: &str = "run_state.json";
+/// [`RunStateFile::format`].
+pub const FORMAT: &str = "powdersim-run-state";
+
+/// Where a run was resumed.
+#[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq)]
+pub struct ResumedFrom {
+    /// Simulated time of the restart file, s.
+    pub time_s: f64,
+    /// Steps of the main run done by then.
+    pub step: u64,
+}
+
+/// The driver's state at one restart write.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct RunState {
+    /// `SimTime::step` of the restart file this state belongs to.
+    pub sim_step: u64,
+    /// Steps of the main run done.
+    pub steps: u64,
+    /// Σ particles × steps of the main run.
+    pub particle_steps: f64,
+    /// Wall time of the main run's stepping so far, s.
+    pub wall_seconds: f64,
+    /// Particles at the start of the main run.
+    pub particles_initial: usize,
+    /// The shortest collision time the run was started with, s.
+    pub t_col: Option<f64>,
+    /// Rows in log.csv (after its header).
+    pub log_rows: u64,
+    /// The log's next row time and latest row time, s.
+    pub log_next: f64,
+    /// See [`powdersim_systems::stats::LogSeries::last_row_time`].
+    pub log_last_row_time: Option<f64>,
+    /// The fill's report (None when the run did not fill).
+    pub fill: Option<FillReport>,
+    /// Bed mass and state for the FT4 report, kg.
+    pub bed_mass: f64,
+    /// See [`crate::ft4_report::Ft4Bed`].
+    pub bed_state: Option<BedState>,
+    /// The FT4 sampler's samples, labels and next sample time.
+    pub samples: Vec<Ft4Sample>,
+    /// One label per sample.
+    pub labels: Vec<SegmentLabel>,
+    /// Time of the next sample, s.
+    pub sample_next: f64,
+    /// The blade-arrival record: samples seen, the bed before, the arrival.
+    pub arrival: (usize, Option<Arrival>, Option<Arrival>),
+    /// The wedging record.
+    pub wedging: Option<BladeWedging>,
+    /// The guards' state.
+    pub guards: GuardResume,
+    /// Earlier resumes.
+    pub resumed_from: Vec<ResumedFrom>,
+}
+
+/// run_state.json.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct RunStateFile {
+    /// Always [`FORMAT`].
+    pub format: String,
+    /// The scenario the run was started with (a resume with another is refused).
+    pub scenario: Value,
+    /// The states of the last two restart writes, oldest first.
+    pub states: Vec<RunState>,
+}
+
+/// What the driver passes to [`capture`] (the rest is read from the world).
+pub struct DriverState {
+    /// See [`RunState::steps`].
+    pub steps: u64,
+    /// See [`RunState::particle_steps`].
+    pub particle_steps: f64,
+    /// See [`RunState::wall_seconds`].
+    pub wall_seconds: f64,
+    /// See [`RunState::particles_initial`].
+    pub particles_initial: usize,
+    /// See [`RunState::t_col`].
+    pub t_col: Option<f64>,
+    /// See [`RunState::log_rows`].
+    pub log_rows: u64,
+    /// See [`RunState::fill`].
+    pub fill: Option<FillReport>,
+    /// See [`RunState::bed_mass`].
+    pub bed_mass: f64,
+    /// See [`RunState::bed_state`].
+    pub bed_state: Option<BedState>,
+    /// See [`RunState::guards`].
+    pub guards: GuardResume,
+    /// See [`RunState::resumed_from`].
+    pub resumed_from: Vec<ResumedFrom>,
+}
+
+/// The run's state now: the driver's part and the tester's resources in the world.
+pub fn capture(world: &World, d: DriverState) -> RunState {
+    let sampler = world.get_resource::<Ft4Sampler>();
+    let arrival = world.get_resource::<BladeArrival>();
+    let log = world.resource::<LogSeries>();
+    RunState {
+        sim_step: world.resource::<SimTime>().step,
+        steps: d.steps,
+        particle_steps: d.particle_steps,
+        wall_seconds: d.wall_seconds,
+        particles_initial: d.particles_initial,
+        t_col: d.t_col,
+        log_rows: d.log_rows,
+        log_next: log.next,
+        log_last_row_time: log.last_row_time,
+        fill: d.fill,
+        bed_mass: d.bed_mass,
+        bed_state: d.bed_state,
+        samples: sampler.map(|s| s.samples.clone()).unwrap_or_default(),
+        labels: sampler.map(|s| s.labels.clone()).unwrap_or_default(),
+        sample_next: sampler.map_or(0.0, |s| s.next),
+        arrival: arrival.map_or((0, None, None), |a| (a.seen, a.before, a.arrival)),
+        wedging: world.get_resource::<BladeWedging>().copied(),
+        guards: d.guards,
+        resumed_from: d.resumed_from,
+    }
+}
+
+/// Puts the tester's and the log's saved state back into the world of a resumed run.
+pub fn restore_world(world: &mut World, s: &RunState) {
+    if let Some(mut sampler) = world.get_resource_mut::<Ft4Sampler>() {
+        sampler.samples = s.samples.clone();
+        sampler.labels = s.labels.clone();
+        sampler.next = s.sample_next;
+    }
+    if let Some(mut a) = world.get_resource_mut::<BladeArrival>() {
+        (a.seen, a.before, a.arrival) = s.arrival;
+    }
+    if let (Some(mut w), Some(saved)) = (world.get_resource_mut::<BladeWedging>(), s.wedging) {
+        *w = saved;
+    }
+    let mut log = world.resource_mut::<LogSeries>();
+    log.next = s.log_next;
+    log.last_row_time = s.log_last_row_time;
+    log.rows.clear();
+}
+
+/// Adds `state` (keeping the one before it) and writes the file atomically.
+pub fn write(
+    dir: &Path,
+    scenario: &Value,
+    file: &mut Option<RunStateFile>,
+    state: RunState,
+) -> anyhow::Result<()> {
+    let f = file.get_or_insert_with(|| RunStateFile {
+        format: FORMAT.into(),
+        scenario: scenario.clone(),
+        states: Vec::new(),
+    });
+    f.states.push(state);
+    if f.states.len() > 2 {
+        f.states.remove(0);
+    }
+    write_atomic(&dir.join(RUN_STATE), &serde_json::to_vec(f)?)?;
+    Ok(())
+}
+
+/// Reads DIR/run_state.json for a restart file at `sim_step`, checking that it belongs
+/// to `scenario`; errors name the file and the fix.
+pub fn read(
+    dir: &Path,
+    scenario: &Value,
+    sim_step: u64,
+) -> Result<(RunStateFile, RunState), ScenarioError> {
+    let path = dir.join(RUN_STATE);
+    let fix = "run it again from the start without --resume";
+    let text = std::fs::read(&path).map_err(|e| {
+        ScenarioError(format!(
+            "{}: cannot read the run state: {e} (--resume continues a run whose folder has restart.json and run_state.json, \
+             i.e. one started with output.restart_interval set; {fix})",
+            path.display()
+        ))
+    })?;
+    let file: RunStateFile = serde_json::from_slice(&text).map_err(|e| {
+        ScenarioError(format!(
+            "{}: not a valid run state: {e} ({fix})",
+            path.display()
+        ))
+    })?;
+    if file.format != FORMAT {
+        return Err(ScenarioError(format!(
+            "{}: format {:?} is not {FORMAT:?} ({fix})",
+            path.display(),
+            file.format
+        )));
+    }
+    if file.scenario != *scenario {
+        let field = first_difference(&file.scenario, scenario).unwrap_or_default();
+        return Err(ScenarioError(format!(
+            "{}: the run was started with another scenario (first difference at {field}): resume with the same \
+             scenario file and --set options as the first start, or {fix}",
+            path.display()
+        )));
+    }
+    let state = file
+        .states
+        .iter()
+        .rev()
+        .find(|s| s.sim_step == sim_step)
+        .cloned();
+    match state {
+        Some(s) => Ok((file, s)),
+        None => Err(ScenarioError(format!(
+            "{}: no state for the restart file's step {sim_step} (it has {:?}; {fix})",
+            path.display(),
+            file.states.iter().map(|s| s.sim_step).collect::<Vec<_>>()
+        ))),
+    }
+}
+
+/// The path of the first field where two JSON values differ, e.g. `time.duration`.
+pub fn first_difference(a: &Value, b: &Value) -> Option<String> {
+    match (a, b) {
+        (Value::Object(x), Value::Object(y)) => {
+            let mut keys: Vec<&String> = x.keys().chain(y.keys()).collect();
+            keys.sort();
+            keys.dedup();
+            keys.into_iter().find_map(|k| match (x.get(k), y.get(k)) {
+                (Some(p), Some(q)) => first_difference(p, q).map(|d| {
+                    if d.is_empty() {
+                        k.clone()
+                    } else {
+                        format!("{k}.{d}")
+                    }
+                }),
+                _ => Some(k.clone()),
+            })
+        }
+        (Value::Array(x), Value::Array(y)) if x.len() == y.len() => {
+            x.iter().zip(y).enumerate().find_map(|(i, (p, q))| {
+                first_difference(p, q)
+                    .map(|d| format!("[{i}]{}", if d.is_empty() { d } else { format!(".{d}") }))
+            })
+        }
+        _ => (a != b).then(String::new),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_first_difference_is_named_by_its_path() {
+        let a = serde_json::json!({"time": {"dt": 1, "duration": 2}, "walls": [{"name": "a"}, {"name": "b"}]});
+        let mut b = a.clone();
+        assert_eq!(first_difference(&a, &b), None);
+        b["time"]["duration"] = 3.into();
+        assert_eq!(first_difference(&a, &b).as_deref(), Some("time.duration"));
+        let mut c = a.clone();
+        c["walls"][1]["name"] = "c".into();
+        assert_eq!(first_difference(&a, &c).as_deref(), Some("walls.[1].name"));
+    }
+}
