@@ -148,3 +148,109 @@ fn a_killed_run_resumed_ends_as_the_uninterrupted_run_bit_for_bit() {
         "{err}"
     );
 }
+
+/// A study killed (SIGKILL to it and its runs) while a rung runs, then started again:
+/// the rung is continued from its restart file, not rerun, and the study's table is the
+/// uninterrupted study's.
+#[test]
+fn a_killed_study_continues_its_rung_from_the_restart_file() {
+    use std::os::unix::process::CommandExt;
+    let dir = tempfile::tempdir().unwrap();
+    let base = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/ft4_quick.ron");
+    let set: Vec<String> = SETS
+        .iter()
+        .map(|s| {
+            let (k, v) = s.split_once('=').unwrap();
+            format!("{k:?}: {v}")
+        })
+        .collect();
+    let study = dir.path().join("s.study.ron");
+    std::fs::write(
+        &study,
+        format!(
+            "Study(base: {base:?}, out: \"unused\", set: {{{}}}, rungs: [(name: \"a\"), (name: \"b\", set: {{\"time.dt\": {{\"Fixed\": 5e-6}}}})], reference: Rung(\"a\"), metrics: [\"bfe_mJ\", \"steps\"])",
+            set.join(", ")
+        ),
+    )
+    .unwrap();
+    let study_cmd = |out: &Path| {
+        let mut c = Command::new(EXE);
+        c.arg("study").arg(&study).arg("--out").arg(out);
+        c.args(["--jobs", "1", "--threads", "1"]);
+        c.stdout(Stdio::piped()).stderr(Stdio::piped());
+        c
+    };
+    let whole = dir.path().join("whole");
+    assert!(study_cmd(&whole).status().unwrap().success());
+    let out = dir.path().join("killed");
+    let mut resumed = false;
+    for attempt in 0..6u64 {
+        let _ = std::fs::remove_dir_all(&out);
+        let mut c = study_cmd(&out);
+        c.process_group(0);
+        let mut child = c.spawn().unwrap();
+        let t0 = Instant::now();
+        let state = || {
+            std::fs::read_dir(out.join("runs")).ok().and_then(|mut d| {
+                d.find_map(|e| {
+                    let p = e.ok()?.path().join("run_state.json");
+                    p.exists().then_some(p)
+                })
+            })
+        };
+        while state().is_none() {
+            assert!(
+                t0.elapsed() < Duration::from_secs(300),
+                "no rung wrote run_state.json"
+            );
+            std::thread::sleep(Duration::from_millis(5));
+        }
+        std::thread::sleep(Duration::from_millis(700 >> attempt));
+        // the study and the run it started: the whole process group
+        let _ = Command::new("kill")
+            .args(["-KILL", "--", &format!("-{}", child.id())])
+            .status();
+        child.wait().unwrap();
+        let out2 = study_cmd(&out).output().unwrap();
+        assert!(
+            out2.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out2.stderr)
+        );
+        let log = String::from_utf8_lossy(&out2.stdout);
+        if log.contains("resumed from its restart file") {
+            resumed = true;
+            break;
+        }
+    }
+    assert!(resumed, "the study was never caught mid-rung");
+    // the columns that do not depend on the wall time (the settings hold no comma)
+    let table = |d: &Path| {
+        let text = std::fs::read_to_string(d.join("study.csv")).unwrap();
+        let mut lines = text.lines().map(|l| l.split(',').collect::<Vec<_>>());
+        let header = lines.next().unwrap();
+        let keep: Vec<usize> = [
+            "rung",
+            "bfe_mJ",
+            "bfe_mJ_rel_error",
+            "steps",
+            "max_overlap_ratio",
+            "status",
+        ]
+        .iter()
+        .map(|c| {
+            header
+                .iter()
+                .position(|h| h == c)
+                .unwrap_or_else(|| panic!("no column {c}"))
+        })
+        .collect();
+        lines
+            .map(|f| keep.iter().map(|&i| f[i].to_string()).collect::<Vec<_>>())
+            .collect::<Vec<_>>()
+    };
+    let (a, b) = (table(&whole), table(&out));
+    assert_eq!(a.len(), 2);
+    assert!(a.iter().all(|r| r[5] == "completed"), "{a:?}");
+    assert_eq!(a, b, "the resumed study's table differs");
+}

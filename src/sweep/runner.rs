@@ -69,8 +69,13 @@ pub fn execute(ex: &Executor, todo: Vec<&PlannedRun>, after_each: &(dyn Fn() + S
                     .unwrap_or_default()
                     .to_string_lossy()
                     .into_owned();
+                let verb = if state::is_resumable(run) {
+                    "resumed from its restart file"
+                } else {
+                    "started"
+                };
                 println!(
-                    "[{}/{total}] {name}: started ({})",
+                    "[{}/{total}] {name}: {verb} ({})",
                     k + 1,
                     describe(&run.set)
                 );
@@ -131,6 +136,9 @@ fn write_record(dir: &Path, r: &RunRecord) -> anyhow::Result<()> {
 
 fn spawn_and_wait(ex: &Executor, run: &PlannedRun) -> anyhow::Result<RunRecord> {
     let dir = &run.dir;
+    // before anything in the folder is touched: a killed run with its restart and run
+    // state is continued, not started again
+    let resume = state::is_resumable(run);
     std::fs::create_dir_all(dir)
         .map_err(|e| anyhow::anyhow!("{}: cannot create the run folder: {e}", dir.display()))?;
     for stale in [SUMMARY, RECORD] {
@@ -152,6 +160,9 @@ fn spawn_and_wait(ex: &Executor, run: &PlannedRun) -> anyhow::Result<RunRecord> 
     for o in &run.overrides {
         args.push("--set".into());
         args.push(o.clone());
+    }
+    if resume {
+        args.push("--resume".into());
     }
     let command = std::iter::once(ex.exe.display().to_string())
         .chain(args.iter().cloned())

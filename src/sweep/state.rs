@@ -1,10 +1,11 @@
 //! Each run's state on disk, read from its folder: summary.json (written by the run),
 //! run.json (the sweep's record) and scenario.json (what it was started with). The skip
 //! rule of a resumed sweep lives here: a completed run whose scenario is unchanged is
-//! skipped; an interrupted, unfinished, failed or stale one is rerun from the start.
-//! (Not resumed from its restart file: restart files hold the particles but not the
-//! FT4 tester's sampled series, so a run resumed mid-test would report the energy of
-//! part of the traverse only.)
+//! skipped; an interrupted or unfinished one whose folder holds restart.json and
+//! run_state.json for the planned scenario is continued from them (`run --resume`, bit
+//! for bit the uninterrupted run: tests/resume.rs); any other is rerun from the start.
+//! The restart cadence (`output.restart_interval`) is left out of the comparison: it
+//! never changes a result, so adding it to a study keeps the rungs already completed.
 
 use super::plan::PlannedRun;
 use serde::{Deserialize, Serialize};
@@ -113,7 +114,8 @@ pub fn read_state(run: &PlannedRun) -> RunState {
 }
 
 /// Whether the run folder's scenario.json, read with today's schema (so fields added
-/// since with their defaults compare equal), is the planned scenario.
+/// since with their defaults compare equal), is the planned scenario, the restart
+/// cadence aside.
 fn stored_scenario_matches(run: &PlannedRun) -> bool {
     let Ok(bytes) = std::fs::read(run.dir.join(SCENARIO)) else {
         return false;
@@ -121,5 +123,27 @@ fn stored_scenario_matches(run: &PlannedRun) -> bool {
     let Ok(stored) = serde_json::from_slice::<crate::scenario::Scenario>(&bytes) else {
         return false;
     };
-    serde_json::to_value(&stored).ok().as_ref() == Some(&run.scenario)
+    let without_cadence = |v: &Value| {
+        let mut v = v.clone();
+        if let Some(o) = v.get_mut("output").and_then(Value::as_object_mut) {
+            o.remove("restart_interval");
+        }
+        v
+    };
+    serde_json::to_value(&stored)
+        .ok()
+        .is_some_and(|s| without_cadence(&s) == without_cadence(&run.scenario))
+}
+
+/// Whether an unfinished run can be continued (`run --resume`) rather than rerun: its
+/// folder has restart.json and run_state.json and it ran exactly the planned scenario.
+pub fn is_resumable(run: &PlannedRun) -> bool {
+    let scenario_same = std::fs::read(run.dir.join(SCENARIO))
+        .ok()
+        .and_then(|b| serde_json::from_slice::<Value>(&b).ok())
+        .is_some_and(|s| s == run.scenario);
+    scenario_same
+        && run.dir.join("restart.json").exists()
+        && run.dir.join(crate::resume::RUN_STATE).exists()
+        && !matches!(read_state(run), RunState::Completed(_) | RunState::Stale(_))
 }
