@@ -47,66 +47,62 @@ pub fn gather(store: &mut ParticleStore, pairs: &PairList, walls: &WallList) {
     } = store;
     let radius = &*radius;
     let row_sums = (pairs.row_sum.len() == n).then_some(&pairs.row_sum);
-    let sum_couple = |i: usize| {
-        let mut cs = Vec3::ZERO;
+    // One pass over each particle's row, column and wall entries for all the sums; each
+    // sum in a fixed order (row, column, walls), the couples too.
+    let one = |i: usize, with_couple: bool| {
+        let (mut fs, mut ts, mut ns, mut cs) = (Vec3::ZERO, Vec3::ZERO, 0.0, Vec3::ZERO);
         if has_pairs {
-            for k in pairs.row(i) {
-                cs += pairs.couple[k];
-            }
-            for q in pairs.col_start[i] as usize..pairs.col_start[i + 1] as usize {
-                cs -= pairs.couple[pairs.col_pair[q] as usize];
-            }
-        }
-        if has_walls {
-            for k in walls.row(i) {
-                cs += walls.couple[k];
-            }
-        }
-        cs
-    };
-    (force, torque, normal_force)
-        .into_par_iter()
-        .enumerate()
-        .with_min_len(512)
-        .for_each(|(i, (f, t, nf))| {
-            let (mut fs, mut ts, mut ns) = (Vec3::ZERO, Vec3::ZERO, 0.0);
-            if has_pairs {
-                let mut moments = Vec3::ZERO;
-                if let Some(r) = row_sums.map(|sums| &sums[i]) {
-                    (fs, moments, ns) = (r.force, r.moment, r.normal_force);
-                } else {
-                    for r in &pairs.result[pairs.row(i)] {
-                        fs += r.force;
-                        moments += r.moment;
-                        ns += r.normal_force;
-                    }
-                }
-                let col = pairs.col_start[i] as usize..pairs.col_start[i + 1] as usize;
-                for &k in &pairs.col_pair[col] {
-                    let r = &pairs.result[k as usize];
-                    fs -= r.force;
+            let mut moments = Vec3::ZERO;
+            if let Some(r) = row_sums.map(|sums| &sums[i]) {
+                (fs, moments, ns) = (r.force, r.moment, r.normal_force);
+            } else {
+                for r in &pairs.result[pairs.row(i)] {
+                    fs += r.force;
                     moments += r.moment;
                     ns += r.normal_force;
                 }
-                ts += radius[i] * moments;
             }
-            if has_walls {
-                for k in walls.row(i) {
-                    fs += walls.force[k];
-                    ts += walls.torque[k];
-                    ns += walls.normal_force[k];
+            if with_couple {
+                for k in pairs.row(i) {
+                    cs += pairs.couple[k];
                 }
             }
-            *f = fs;
-            *t = ts;
-            *nf = ns;
-        });
+            let col = pairs.col_start[i] as usize..pairs.col_start[i + 1] as usize;
+            for &k in &pairs.col_pair[col] {
+                let r = &pairs.result[k as usize];
+                fs -= r.force;
+                moments += r.moment;
+                ns += r.normal_force;
+                if with_couple {
+                    cs -= pairs.couple[k as usize];
+                }
+            }
+            ts += radius[i] * moments;
+        }
+        if has_walls {
+            for k in walls.row(i) {
+                fs += walls.force[k];
+                ts += walls.torque[k];
+                ns += walls.normal_force[k];
+                if with_couple {
+                    cs += walls.couple[k];
+                }
+            }
+        }
+        (fs, ts, ns, cs)
+    };
     if couples {
-        couple
-            .par_iter_mut()
+        (force, torque, normal_force, couple)
+            .into_par_iter()
             .enumerate()
             .with_min_len(512)
-            .for_each(|(i, c)| *c = sum_couple(i));
+            .for_each(|(i, (f, t, nf, c))| (*f, *t, *nf, *c) = one(i, true));
+    } else {
+        (force, torque, normal_force)
+            .into_par_iter()
+            .enumerate()
+            .with_min_len(512)
+            .for_each(|(i, (f, t, nf))| (*f, *t, *nf, _) = one(i, false));
     }
 }
 
