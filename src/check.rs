@@ -1,6 +1,7 @@
 //! `powdersim check`: validate a scenario without running it and report the numbers that
 //! decide whether its time step is safe.
 
+use crate::numfmt::eng;
 use crate::scenario::{self, LoadedScenario, ParticleSource};
 use crate::stability::{self, limits::BED_FRACTION_OF_LIMIT, Mode, ModeReport};
 use serde::Serialize;
@@ -46,7 +47,7 @@ fn closed_contact_warnings(s: &scenario::Scenario, modes: &[ModeReport], dt: f64
                 s.physics.integrator, m.damping_ratio
             )
         };
-        let where_ = format!("{mode} mode ({}, ζ {:.2}) is resolved at {symbol}·dt = {w_dt:.2}, above {:.2} ({BED_FRACTION_OF_LIMIT} × the limit {:.2} of {:?} for one contact)", m.pair, m.damping_ratio, allowed, m.limit, s.physics.integrator);
+        let where_ = format!("{mode} mode ({}, ζ {:.2}) is resolved at {symbol}·dt = {}, above {:.2} ({BED_FRACTION_OF_LIMIT} × the limit {:.2} of {:?} for one contact)", m.pair, m.damping_ratio, eng(w_dt, 2), allowed, m.limit, s.physics.integrator);
         out.push(if s.physics.cohesion {
             format!(
                 "time.dt: cohesion keeps contacts closed, and their {where_}: a cohesive bed then gains energy and \
@@ -163,14 +164,14 @@ pub fn mode_table(r: &CheckReport) -> String {
     );
     for m in &r.modes {
         out += &format!(
-            "  {:<16} {:>11.4e} {:>11.4e} {:>6.3} {:>6.3} {:>11.4e} {:>7.3}  {}{}\n",
+            "  {:<16} {:>11.4e} {:>11.4e} {:>6.3} {:>6.3} {:>11.4e} {:>7}  {}{}\n",
             m.mode.label(),
             m.omega,
             m.period,
             m.damping_ratio,
             m.limit,
             m.dt_allowed,
-            m.omega * r.dt,
+            eng(m.omega * r.dt, 3),
             m.pair,
             if m.limiting { "  <- limits" } else { "" }
         );
@@ -237,16 +238,18 @@ pub fn check(loaded: &LoadedScenario) -> CheckReport {
     if let Some(r) = ratio {
         if r > MAX_DT_OVER_TCOL {
             errors.push(format!(
-                "time.dt: dt/t_col = {r:.3} is above {MAX_DT_OVER_TCOL}: fewer than {:.0} steps resolve the shortest \
+                "time.dt: dt/t_col = {} is above {MAX_DT_OVER_TCOL}: fewer than {:.0} steps resolve the shortest \
                  collision, the contact integration is unstable or badly wrong; use dt ≤ {:.3e} s (CollisionFraction(20) or finer)",
+                eng(r, 3),
                 1.0 / MAX_DT_OVER_TCOL,
                 t_col.unwrap_or(0.0) * MAX_DT_OVER_TCOL
             ));
         } else if r > WARN_DT_OVER_TCOL {
             warnings.push(format!(
-                "time.dt: dt/t_col = {r:.3} (only {:.1} steps per collision): restitution and overlaps carry a time-step \
+                "time.dt: dt/t_col = {} (only {} steps per collision): restitution and overlaps carry a time-step \
                  error of several per cent; dt ≤ t_col/20 is the usual choice",
-                1.0 / r
+                eng(r, 3),
+                eng(1.0 / r, 2)
             ));
         }
     }
@@ -259,11 +262,11 @@ pub fn check(loaded: &LoadedScenario) -> CheckReport {
         for (i, w) in s.walls.iter().enumerate() {
             match body_step_displacement(loaded, i, w, dt) {
                 Ok(Some(step)) if step > MAX_BODY_STEP_OVER_RMIN * rmin => warnings.push(format!(
-                    "walls[{i}] ({}): a point of the body moves up to {step:.3e} m per step, {:.1} % of the smallest \
+                    "walls[{i}] ({}): a point of the body moves up to {step:.3e} m per step, {} % of the smallest \
                      radius ({rmin:.3e} m; above {:.0} % the body can push into or through particles within one \
                      step): reduce dt or the body speed",
                     w.name,
-                    100.0 * step / rmin,
+                    eng(100.0 * step / rmin, 3),
                     100.0 * MAX_BODY_STEP_OVER_RMIN
                 )),
                 Err(e) => errors.push(e),

@@ -14,6 +14,7 @@ pub mod gfx_import;
 pub mod guards;
 pub mod io;
 pub mod mesh_cmd;
+pub mod numfmt;
 pub mod outputs;
 pub mod plot;
 pub mod render;

@@ -1,6 +1,7 @@
 //! The `powdersim` command line.
 
 use clap::{Parser, Subcommand};
+use powdersim::numfmt::eng;
 use powdersim::run::RunOptions;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -339,14 +340,19 @@ fn real_main(cli: Cli) -> anyhow::Result<ExitCode> {
                 println!("scenario {}: {} particles", r.scenario, r.particles);
                 match (r.t_col, r.dt_over_t_col) {
                     (Some(t), Some(q)) => {
-                        println!("collision time {t:.4e} s, dt {:.4e} s, dt/t_col {q:.4} ({:.1} steps per collision)", r.dt, 1.0 / q)
+                        println!(
+                            "collision time {t:.4e} s, dt {:.4e} s, dt/t_col {} ({} steps per collision)",
+                            r.dt,
+                            eng(q, 4),
+                            eng(1.0 / q, 3)
+                        )
                     }
                     _ => println!("dt {:.4e} s (collision time unknown)", r.dt),
                 }
                 print!("{}", powdersim::check::mode_table(&r));
                 println!(
-                    "estimated memory {:.1} MiB",
-                    r.estimated_memory_bytes as f64 / 1048576.0
+                    "estimated memory {} MiB",
+                    eng(r.estimated_memory_bytes as f64 / 1048576.0, 4)
                 );
                 for w in &r.warnings {
                     println!("warning: {w}");
