@@ -208,10 +208,17 @@ pub fn check(loaded: &LoadedScenario) -> CheckReport {
                 (0, Vec::new())
             }
         },
-        ParticleSource::Fill(f) => (
-            f.count,
-            stability::scenario_size_ranges(s).unwrap_or_default(),
-        ),
+        ParticleSource::Fill(f) => {
+            // the placement lattice without the tools: if even that cannot hold the
+            // count, the run's fill refuses it
+            if let Err(e) = powdersim_systems::fill::place(&f.region, f.count, &f.radius, s.seed) {
+                errors.push(format!("{}: particles.Fill: {e}", loaded.path.display()));
+            }
+            (
+                f.count,
+                stability::scenario_size_ranges(s).unwrap_or_default(),
+            )
+        }
         ParticleSource::List(l) => (
             l.len(),
             stability::scenario_size_ranges(s).unwrap_or_default(),

@@ -85,7 +85,7 @@ pub enum FillError {
     /// The region cannot hold the requested count.
     #[error(
         "the fill region holds at most {capacity} particles of radius up to {rmax:.3e} m on the placement \
-         lattice, but {requested} were requested: make the region taller (about {needed_height:.4} m of height \
+         lattice, but {requested} were requested: make the region taller (about {needed_height:.3e} m of height \
          would do) or reduce the count"
     )]
     RegionTooSmall {
