@@ -274,3 +274,16 @@ fn bad_settle_criteria_are_named_with_the_fix() {
         assert_eq!(code, 0, "{extra}: {msg}");
     }
 }
+
+#[test]
+fn a_fill_region_outside_the_domain_is_an_error() {
+    // three quarters of the fill region outside the domain: its particles would be lost
+    let domain = "domain: (min: (-0.02, -0.02, -0.01)";
+    assert!(GOOD.contains(domain));
+    let (code, msg) = check(&GOOD.replace(domain, "domain: (min: (0.0, 0.0, -0.01)"));
+    assert_ne!(code, 0, "{msg}");
+    assert!(
+        msg.contains("particles.Fill.region") && msg.contains("domain.min"),
+        "{msg}"
+    );
+}

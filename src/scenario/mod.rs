@@ -9,6 +9,7 @@ pub use schema::*;
 
 use powdersim_systems::contact::lsd::collision_time;
 use powdersim_systems::ft4::programme::SegmentKind;
+use powdersim_systems::Vec3;
 use std::path::{Path, PathBuf};
 
 /// A scenario that failed to load or validate. The message names the file and field.
@@ -80,6 +81,38 @@ pub fn parse(text: &str, path: &Path) -> Result<Scenario, ScenarioError> {
                 e.code
             ))
         })
+}
+
+/// A fill region that reaches outside the domain: its particles there would be lost at
+/// once (a run "completes" having lost them), so it is an error naming both boxes.
+fn fill_outside_domain(
+    region: &powdersim_systems::fill::FillRegion,
+    domain: &DomainSpec,
+) -> Option<String> {
+    use powdersim_systems::fill::FillRegion;
+    let (lo, hi) = match *region {
+        FillRegion::Box { min, max } => (min, max),
+        FillRegion::Cylinder {
+            base,
+            radius,
+            height,
+        } => (
+            base - Vec3::new(radius, radius, 0.0),
+            base + Vec3::new(radius, radius, height),
+        ),
+    };
+    let inside = lo.cmpge(domain.min).all() && hi.cmple(domain.max).all();
+    (!inside).then(|| {
+        let v = |p: Vec3| format!("({:.4e}, {:.4e}, {:.4e})", p.x, p.y, p.z);
+        format!(
+            "particles.Fill.region: the fill region spans {} to {} but the domain is {} to {}, and particles \
+             outside the domain are removed: move the region inside, or widen domain.min / domain.max",
+            v(lo),
+            v(hi),
+            v(domain.min),
+            v(domain.max)
+        )
+    })
 }
 
 /// Every problem of a scenario, each as "field: problem (fix)".
@@ -258,6 +291,7 @@ pub fn validate(s: &Scenario) -> Vec<String> {
             if !f.velocity.is_finite() {
                 out.push("particles.Fill.velocity: must be finite".into());
             }
+            out.extend(fill_outside_domain(&f.region, &s.domain));
             out.extend(settle_problems(&f.settle));
         }
         ParticleSource::List(list) => {
