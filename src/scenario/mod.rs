@@ -83,30 +83,37 @@ pub fn parse(text: &str, path: &Path) -> Result<Scenario, ScenarioError> {
         })
 }
 
-/// A fill region that reaches outside the domain: its particles there would be lost at
-/// once (a run "completes" having lost them), so it is an error naming both boxes.
-fn fill_outside_domain(
-    region: &powdersim_systems::fill::FillRegion,
-    domain: &DomainSpec,
-) -> Option<String> {
+/// A fill whose particles would be placed outside the domain: they would be removed at
+/// once (a run "completes" having lost them), so it is an error naming the count, both
+/// boxes and the fix. The placement is the fill's own (its lattice, from the bottom of
+/// the region up), so a region taller than the domain is fine while the particles it
+/// needs fit inside.
+fn fill_outside_domain(f: &FillSpec, seed: u64, domain: &DomainSpec) -> Option<String> {
     use powdersim_systems::fill::FillRegion;
-    let (lo, hi) = match *region {
-        FillRegion::Box { min, max } => (min, max),
-        FillRegion::Cylinder {
-            base,
-            radius,
-            height,
-        } => (
-            base - Vec3::new(radius, radius, 0.0),
-            base + Vec3::new(radius, radius, height),
-        ),
-    };
-    let inside = lo.cmpge(domain.min).all() && hi.cmple(domain.max).all();
-    (!inside).then(|| {
+    // an overfull region is reported by the capacity check
+    let placed = powdersim_systems::fill::place(&f.region, f.count, &f.radius, seed).ok()?;
+    let outside = placed
+        .iter()
+        .filter(|(c, _)| !(c.cmpge(domain.min).all() && c.cmple(domain.max).all()))
+        .count();
+    (outside > 0).then(|| {
+        let (lo, hi) = match f.region {
+            FillRegion::Box { min, max } => (min, max),
+            FillRegion::Cylinder {
+                base,
+                radius,
+                height,
+            } => (
+                base - Vec3::new(radius, radius, 0.0),
+                base + Vec3::new(radius, radius, height),
+            ),
+        };
         let v = |p: Vec3| format!("({:.4e}, {:.4e}, {:.4e})", p.x, p.y, p.z);
         format!(
-            "particles.Fill.region: the fill region spans {} to {} but the domain is {} to {}, and particles \
-             outside the domain are removed: move the region inside, or widen domain.min / domain.max",
+            "particles.Fill.region: {outside} of the {} particles would be placed outside the domain and removed \
+             at once (the region spans {} to {}, the domain {} to {}): move the region inside, or widen \
+             domain.min / domain.max",
+            f.count,
             v(lo),
             v(hi),
             v(domain.min),
@@ -291,7 +298,7 @@ pub fn validate(s: &Scenario) -> Vec<String> {
             if !f.velocity.is_finite() {
                 out.push("particles.Fill.velocity: must be finite".into());
             }
-            out.extend(fill_outside_domain(&f.region, &s.domain));
+            out.extend(fill_outside_domain(f, s.seed, &s.domain));
             out.extend(settle_problems(&f.settle));
         }
         ParticleSource::List(list) => {
