@@ -299,6 +299,12 @@ pub fn check(loaded: &LoadedScenario) -> CheckReport {
             }
         }
     }
+    let estimated_memory_bytes = (particles as u64) * 1500 + (16 << 20);
+    errors.extend(memory_problem(
+        particles,
+        estimated_memory_bytes,
+        available_memory_bytes(),
+    ));
     CheckReport {
         scenario: s.name.clone(),
         t_col,
@@ -306,8 +312,53 @@ pub fn check(loaded: &LoadedScenario) -> CheckReport {
         dt_over_t_col: ratio,
         particles,
         modes,
-        estimated_memory_bytes: (particles as u64) * 1500 + (16 << 20),
+        estimated_memory_bytes,
         warnings,
         errors,
+    }
+}
+
+/// The memory this machine has available now (`MemAvailable` of /proc/meminfo), bytes;
+/// None where that cannot be read.
+pub fn available_memory_bytes() -> Option<u64> {
+    let text = std::fs::read_to_string("/proc/meminfo").ok()?;
+    let line = text.lines().find(|l| l.starts_with("MemAvailable:"))?;
+    let kib: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kib * 1024)
+}
+
+/// An estimate above the available memory: the count, the estimate and the fix.
+pub fn memory_problem(particles: usize, estimate: u64, available: Option<u64>) -> Option<String> {
+    let available = available?;
+    (estimate > available).then(|| {
+        let mib = |b: u64| eng(b as f64 / 1048576.0, 4);
+        format!(
+            "particles: {particles} particles need about {} MiB, more than the {} MiB this machine has available: \
+             reduce the count (or pass --force to run anyway)",
+            mib(estimate),
+            mib(available)
+        )
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn an_estimate_above_the_available_memory_is_an_error_with_the_fix() {
+        let gib = 1u64 << 30;
+        let e = memory_problem(1_000_000_000, 1500 * gib, Some(24 * gib)).unwrap();
+        assert!(
+            e.contains("1000000000 particles")
+                && e.contains("1.536e6 MiB")
+                && e.contains("24576 MiB")
+                && e.contains("--force"),
+            "{e}"
+        );
+        assert_eq!(memory_problem(1000, gib, Some(24 * gib)), None);
+        assert_eq!(memory_problem(1000, 1500 * gib, None), None);
+        // this machine reports what it has
+        assert!(available_memory_bytes().is_some_and(|b| b > 0));
     }
 }
