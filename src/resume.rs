@@ -44,34 +44,19 @@ pub struct ResumedFrom {
     pub step: u64,
 }
 
-/// The driver's state at one restart write.
+/// The driver's state at one restart write: its own part and the tester's.
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct RunState {
     /// `SimTime::step` of the restart file this state belongs to.
     pub sim_step: u64,
-    /// Steps of the main run done.
-    pub steps: u64,
-    /// Σ particles × steps of the main run.
-    pub particle_steps: f64,
-    /// Wall time of the main run's stepping so far, s.
-    pub wall_seconds: f64,
-    /// Particles at the start of the main run.
-    pub particles_initial: usize,
-    /// The shortest collision time the run was started with, s.
-    pub t_col: Option<f64>,
-    /// Rows in log.csv (after its header).
-    pub log_rows: u64,
-    /// The log's next row time and latest row time, s.
+    /// What the run driver holds.
+    #[serde(flatten)]
+    pub driver: DriverState,
+    /// The log's next row time, s.
     pub log_next: f64,
     /// See [`powdersim_systems::stats::LogSeries::last_row_time`].
     pub log_last_row_time: Option<f64>,
-    /// The fill's report (None when the run did not fill).
-    pub fill: Option<FillReport>,
-    /// Bed mass and state for the FT4 report, kg.
-    pub bed_mass: f64,
-    /// See [`crate::ft4_report::Ft4Bed`].
-    pub bed_state: Option<BedState>,
-    /// The FT4 sampler's samples, labels and next sample time.
+    /// The FT4 sampler's samples.
     pub samples: Vec<Ft4Sample>,
     /// One label per sample.
     pub labels: Vec<SegmentLabel>,
@@ -81,10 +66,6 @@ pub struct RunState {
     pub arrival: (usize, Option<Arrival>, Option<Arrival>),
     /// The wedging record.
     pub wedging: Option<BladeWedging>,
-    /// The guards' state.
-    pub guards: GuardResume,
-    /// Earlier resumes.
-    pub resumed_from: Vec<ResumedFrom>,
 }
 
 /// run_state.json.
@@ -98,29 +79,30 @@ pub struct RunStateFile {
     pub states: Vec<RunState>,
 }
 
-/// What the driver passes to [`capture`] (the rest is read from the world).
+/// What the run driver holds (the rest of a [`RunState`] is read from the world).
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct DriverState {
-    /// See [`RunState::steps`].
+    /// Steps of the main run done.
     pub steps: u64,
-    /// See [`RunState::particle_steps`].
+    /// Σ particles × steps of the main run.
     pub particle_steps: f64,
-    /// See [`RunState::wall_seconds`].
+    /// Wall time of the main run's stepping so far, s.
     pub wall_seconds: f64,
-    /// See [`RunState::particles_initial`].
+    /// Particles at the start of the main run.
     pub particles_initial: usize,
-    /// See [`RunState::t_col`].
+    /// The shortest collision time the run was started with, s.
     pub t_col: Option<f64>,
-    /// See [`RunState::log_rows`].
+    /// Rows in log.csv (after its header).
     pub log_rows: u64,
-    /// See [`RunState::fill`].
+    /// The fill's report (None when the run did not fill).
     pub fill: Option<FillReport>,
-    /// See [`RunState::bed_mass`].
+    /// Bed mass for the FT4 report, kg.
     pub bed_mass: f64,
-    /// See [`RunState::bed_state`].
+    /// Bed state for the FT4 report (see [`crate::ft4_report::Ft4Bed`]).
     pub bed_state: Option<BedState>,
-    /// See [`RunState::guards`].
+    /// The guards' state.
     pub guards: GuardResume,
-    /// See [`RunState::resumed_from`].
+    /// Earlier resumes.
     pub resumed_from: Vec<ResumedFrom>,
 }
 
@@ -131,24 +113,14 @@ pub fn capture(world: &World, d: DriverState) -> RunState {
     let log = world.resource::<LogSeries>();
     RunState {
         sim_step: world.resource::<SimTime>().step,
-        steps: d.steps,
-        particle_steps: d.particle_steps,
-        wall_seconds: d.wall_seconds,
-        particles_initial: d.particles_initial,
-        t_col: d.t_col,
-        log_rows: d.log_rows,
+        driver: d,
         log_next: log.next,
         log_last_row_time: log.last_row_time,
-        fill: d.fill,
-        bed_mass: d.bed_mass,
-        bed_state: d.bed_state,
         samples: sampler.map(|s| s.samples.clone()).unwrap_or_default(),
         labels: sampler.map(|s| s.labels.clone()).unwrap_or_default(),
         sample_next: sampler.map_or(0.0, |s| s.next),
         arrival: arrival.map_or((0, None, None), |a| (a.seen, a.before, a.arrival)),
         wedging: world.get_resource::<BladeWedging>().copied(),
-        guards: d.guards,
-        resumed_from: d.resumed_from,
     }
 }
 

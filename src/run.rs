@@ -197,7 +197,7 @@ fn run_from(
     let scenario = sim.loaded.scenario.clone();
     let dt = sim.built.dt;
     let mut log_file = match &resumed {
-        Some((_, s, _)) => LogWriter::resume(&opts.out.join("log.csv"), s.log_rows)?,
+        Some((_, s, _)) => LogWriter::resume(&opts.out.join("log.csv"), s.driver.log_rows)?,
         None => LogWriter::create(&opts.out.join("log.csv"))?,
     };
     let (mut states_file, resumed) = match resumed {
@@ -206,7 +206,7 @@ fn run_from(
     };
 
     // Fill, settle, split.
-    let mut fill = resumed.as_ref().and_then(|s| s.fill.clone());
+    let mut fill = resumed.as_ref().and_then(|s| s.driver.fill.clone());
     if let ParticleSource::Fill(f) = &scenario.particles {
         if sim.world().resource::<PhysicsSettings>().integrator == Integrator::Verlet {
             sim.prime();
@@ -291,16 +291,16 @@ fn run_from(
         .unwrap_or_default();
     let mut resumed_from = Vec::new();
     if let Some(s) = &resumed {
-        particles_initial = s.particles_initial;
-        (bed_mass, bed_state) = (s.bed_mass, s.bed_state);
+        particles_initial = s.driver.particles_initial;
+        (bed_mass, bed_state) = (s.driver.bed_mass, s.driver.bed_state);
         crate::resume::restore_world(sim.world(), s);
         // the splits up to the restart's time were done before it was written
         let t = sim.world().resource::<SimTime>().t;
         splits.retain(|&(at, _)| at > t);
-        resumed_from = s.resumed_from.clone();
+        resumed_from = s.driver.resumed_from.clone();
         resumed_from.push(crate::resume::ResumedFrom {
             time_s: t,
-            step: s.steps,
+            step: s.driver.steps,
         });
     }
     let steps_total = (scenario.time.duration / dt).round() as u64;
@@ -316,10 +316,10 @@ fn run_from(
     let mut status = "completed".to_string();
     // a visual output that cannot be written stops the run, but the state is sound
     let mut output_failed = false;
-    let mut steps = resumed.as_ref().map_or(0, |s| s.steps);
+    let mut steps = resumed.as_ref().map_or(0, |s| s.driver.steps);
     let mut guards = crate::guards::RunGuards::new(&scenario, &mut sim);
     if let Some(s) = &resumed {
-        guards.restore(&s.guards);
+        guards.restore(&s.driver.guards);
     }
     guards.checkpoint(&mut sim);
     let entering: Vec<&str> = scenario
@@ -336,11 +336,11 @@ fn run_from(
             f.bed_top
         ));
     }
-    let mut particle_steps = resumed.as_ref().map_or(0.0, |s| s.particle_steps);
-    let wall_before = resumed.as_ref().map_or(0.0, |s| s.wall_seconds);
+    let mut particle_steps = resumed.as_ref().map_or(0.0, |s| s.driver.particle_steps);
+    let wall_before = resumed.as_ref().map_or(0.0, |s| s.driver.wall_seconds);
     let mut n_now = sim.particle_count();
     let t_col = match &resumed {
-        Some(s) => s.t_col,
+        Some(s) => s.driver.t_col,
         None => sim.built.t_col,
     };
     // the driver's state and then the restart file of the same step

@@ -1,5 +1,7 @@
 //! `check` refuses what `run` refuses before stepping, with the same message (issue 18,
-//! item 1; the cases so far: a fill region that cannot hold its count).
+//! item 1; the cases so far: a fill region that cannot hold its count), and its numbers
+//! stay short whatever the input (a typo such as dt = 1e300 s is printed in engineering
+//! form, never as hundreds of digits).
 
 use std::process::Command;
 
@@ -49,4 +51,29 @@ fn check_and_run_refuse_an_overfull_fill_alike() {
     // and a good scenario passes check
     let (ok, text) = powdersim(&["check", scenario]);
     assert!(ok, "{text}");
+}
+
+#[test]
+fn a_huge_time_step_is_reported_without_hundreds_of_digits() {
+    let scenario =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/fill_quick.ron");
+    let scenario = scenario.to_str().unwrap();
+    for set in [
+        "time.dt.Fixed=1e300",
+        "time.dt.Fixed=1e-300",
+        "particles.Fill.count=1000000000000",
+    ] {
+        let (_, text) = powdersim(&["check", scenario, "--set", set]);
+        let longest = text
+            .split(|c: char| !c.is_ascii_digit())
+            .map(str::len)
+            .max()
+            .unwrap_or(0);
+        // a count is printed whole: 10^12 particles is 13 digits
+        assert!(
+            longest <= 16,
+            "--set {set}: a run of {longest} digits in\n{text}"
+        );
+        assert!(text.contains("dt"), "{text}");
+    }
 }

@@ -89,7 +89,6 @@ pub fn parse(text: &str, path: &Path) -> Result<Scenario, ScenarioError> {
 /// the region up), so a region taller than the domain is fine while the particles it
 /// needs fit inside.
 fn fill_outside_domain(f: &FillSpec, seed: u64, domain: &DomainSpec) -> Option<String> {
-    use powdersim_systems::fill::FillRegion;
     // an overfull region is reported by the capacity check
     let placed = powdersim_systems::fill::place(&f.region, f.count, &f.radius, seed).ok()?;
     let outside = placed
@@ -97,17 +96,7 @@ fn fill_outside_domain(f: &FillSpec, seed: u64, domain: &DomainSpec) -> Option<S
         .filter(|(c, _)| !(c.cmpge(domain.min).all() && c.cmple(domain.max).all()))
         .count();
     (outside > 0).then(|| {
-        let (lo, hi) = match f.region {
-            FillRegion::Box { min, max } => (min, max),
-            FillRegion::Cylinder {
-                base,
-                radius,
-                height,
-            } => (
-                base - Vec3::new(radius, radius, 0.0),
-                base + Vec3::new(radius, radius, height),
-            ),
-        };
+        let (lo, hi) = f.region.bounds();
         let v = |p: Vec3| format!("({:.4e}, {:.4e}, {:.4e})", p.x, p.y, p.z);
         format!(
             "particles.Fill.region: {outside} of the {} particles would be placed outside the domain and removed \

@@ -269,15 +269,7 @@ pub fn run(opts: &StudyOptions) -> anyhow::Result<StudyReport> {
             .filter(|r| opts.shard.is_none_or(|s| s.takes(r.set.index)))
             .partition(|r| runner::is_done(r));
         outcome.skipped = done.len();
-        let shard = opts
-            .shard
-            .map(|s| {
-                format!(
-                    ", shard {}/{} (index ≡ {} mod {})",
-                    s.index, s.count, s.index, s.count
-                )
-            })
-            .unwrap_or_default();
+        let shard = opts.shard.map(|s| s.describe()).unwrap_or_default();
         println!(
             "study {}: {} rungs{shard}; {} to run here ({} completed before), {jobs} at a time, {} thread(s) each",
             loaded.study.name,

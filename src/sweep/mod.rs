@@ -104,15 +104,7 @@ pub fn run(opts: &SweepOptions) -> anyhow::Result<SweepReport> {
         let jobs = opts.jobs.unwrap_or(s.jobs).max(1);
         let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
         let threads = opts.threads.unwrap_or((cores / jobs).max(1));
-        let shard = opts
-            .shard
-            .map(|sh| {
-                format!(
-                    ", shard {}/{} (index ≡ {} mod {})",
-                    sh.index, sh.count, sh.index, sh.count
-                )
-            })
-            .unwrap_or_default();
+        let shard = opts.shard.map(|sh| sh.describe()).unwrap_or_default();
         println!(
             "sweep {}: {} parameter sets{shard}; {} to run here ({} completed before, skipped), {jobs} at a time, {threads} thread(s) each",
             s.name,

@@ -135,6 +135,14 @@ impl Shard {
         Ok(Shard { index, count })
     }
 
+    /// For a status line: ", shard I/N (index ≡ I mod N)".
+    pub fn describe(&self) -> String {
+        format!(
+            ", shard {}/{} (index ≡ {} mod {})",
+            self.index, self.count, self.index, self.count
+        )
+    }
+
     /// Whether this shard runs the set with this index.
     pub fn takes(&self, index: usize) -> bool {
         index % self.count == self.index

@@ -79,6 +79,23 @@ impl RadiusDistribution {
     }
 }
 
+impl FillRegion {
+    /// The axis-aligned box around the region: (lower corner, upper corner), m.
+    pub fn bounds(&self) -> (Vec3, Vec3) {
+        match *self {
+            FillRegion::Box { min, max } => (min, max),
+            FillRegion::Cylinder {
+                base,
+                radius,
+                height,
+            } => (
+                base - Vec3::new(radius, radius, 0.0),
+                base + Vec3::new(radius, radius, height),
+            ),
+        }
+    }
+}
+
 /// Why a placement failed.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum FillError {
@@ -132,17 +149,7 @@ pub fn place_avoiding(
         )));
     }
     let a = 2.0 * rmax * (1.0 + 1e-6);
-    let (lo, hi) = match *region {
-        FillRegion::Box { min, max } => (min, max),
-        FillRegion::Cylinder {
-            base,
-            radius,
-            height,
-        } => (
-            base - Vec3::new(radius, radius, 0.0),
-            base + Vec3::new(radius, radius, height),
-        ),
-    };
+    let (lo, hi) = region.bounds();
     let inside = |c: Vec3| match *region {
         FillRegion::Box { min, max } => {
             (c - min).cmpge(Vec3::splat(0.5 * a)).all()
