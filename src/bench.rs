@@ -57,6 +57,9 @@ pub struct BenchResult {
     pub bed: String,
     /// Wall seconds per stage of the step during the measurement.
     pub stage_seconds: std::collections::BTreeMap<String, f64>,
+    /// With `--scene`: the scene, its bed and where the blade was.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub scene: Option<crate::bench_scene::SceneInfo>,
 }
 
 /// The bench material (the thesis's particle without rolling resistance or cohesion).
@@ -256,9 +259,24 @@ pub fn bench(opts: &BenchOptions, progress: bool) -> anyhow::Result<BenchResult>
         path: bed.clone(),
     };
     let mut sim = Simulation::new(loaded)?;
-    let n = sim.particle_count();
-    for _ in 0..200 {
-        sim.step(); // warm-up
+    let m = measure(&mut sim, 200, opts.seconds);
+    Ok(m.result(&mut sim, bed.display().to_string()))
+}
+
+/// What one timed stretch of stepping gave.
+pub struct Measured {
+    steps: u64,
+    wall: f64,
+    builds: u64,
+    particles: usize,
+}
+
+/// Steps `sim` `warmup` times, then times whole hundreds of steps until `seconds` of wall
+/// time have passed (per-stage timings reset after the warm-up).
+pub fn measure(sim: &mut Simulation, warmup: u64, seconds: f64) -> Measured {
+    let particles = sim.particle_count();
+    for _ in 0..warmup {
+        sim.step();
     }
     sim.world()
         .insert_resource(powdersim_systems::timing::StageTimings::default());
@@ -273,7 +291,7 @@ pub fn bench(opts: &BenchOptions, progress: bool) -> anyhow::Result<BenchResult>
             sim.step();
         }
         steps += 100;
-        if start.elapsed().as_secs_f64() >= opts.seconds {
+        if start.elapsed().as_secs_f64() >= seconds {
             break;
         }
     });
@@ -283,31 +301,44 @@ pub fn bench(opts: &BenchOptions, progress: bool) -> anyhow::Result<BenchResult>
         .resource::<powdersim_systems::resources::Counters>()
         .neighbour_builds
         - builds0;
-    let pairs = sim
-        .world()
-        .resource::<powdersim_systems::neighbour::system::ContactLists>()
-        .pairs
-        .len();
-    let bed_top = sim.bed_top();
-    let timings = sim
-        .world()
-        .resource::<powdersim_systems::timing::StageTimings>()
-        .clone();
-    let stage_seconds = powdersim_systems::timing::STAGE_NAMES
-        .iter()
-        .zip(timings.total.iter())
-        .map(|(n, d)| (n.to_string(), d.as_secs_f64()))
-        .collect();
-    Ok(BenchResult {
-        stage_seconds,
-        particle_steps_per_second: n as f64 * steps as f64 / wall,
-        particles: n,
-        threads: rayon::current_num_threads(),
+    Measured {
         steps,
-        wall_seconds: wall,
-        neighbour_builds: builds,
-        candidate_pairs: pairs,
-        bed_top,
-        bed: bed.display().to_string(),
-    })
+        wall,
+        builds,
+        particles,
+    }
+}
+
+impl Measured {
+    /// The bench result of this measurement of `sim` on the bed `bed`.
+    pub fn result(&self, sim: &mut Simulation, bed: String) -> BenchResult {
+        let pairs = sim
+            .world()
+            .resource::<powdersim_systems::neighbour::system::ContactLists>()
+            .pairs
+            .len();
+        let bed_top = sim.bed_top();
+        let timings = sim
+            .world()
+            .resource::<powdersim_systems::timing::StageTimings>()
+            .clone();
+        let stage_seconds = powdersim_systems::timing::STAGE_NAMES
+            .iter()
+            .zip(timings.total.iter())
+            .map(|(n, d)| (n.to_string(), d.as_secs_f64()))
+            .collect();
+        BenchResult {
+            stage_seconds,
+            particle_steps_per_second: self.particles as f64 * self.steps as f64 / self.wall,
+            particles: self.particles,
+            threads: rayon::current_num_threads(),
+            steps: self.steps,
+            wall_seconds: self.wall,
+            neighbour_builds: self.builds,
+            candidate_pairs: pairs,
+            bed_top,
+            bed,
+            scene: None,
+        }
+    }
 }

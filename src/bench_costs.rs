@@ -203,6 +203,7 @@ mod tests {
             wall_seconds: 1.0,
             neighbour_builds: 1,
             candidate_pairs: 0,
+            scene: None,
             bed_top: 0.0,
             bed: String::new(),
             stage_seconds: Default::default(),

@@ -5,6 +5,7 @@
 pub mod app;
 pub mod bench;
 pub mod bench_costs;
+pub mod bench_scene;
 pub mod check;
 pub mod collision_report;
 pub mod ft4_experiment;

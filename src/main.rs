@@ -76,8 +76,8 @@ enum Command {
         /// Switch rolling resistance on (μr = 0.2).
         #[arg(long)]
         rolling: bool,
-        /// With --rolling: the EPSD rolling model instead of constant torque.
-        #[arg(long, requires = "rolling")]
+        /// With --rolling or --scene: the EPSD rolling model instead of constant torque.
+        #[arg(long)]
         epsd: bool,
         /// Switch cohesion on (kc,n = −1000 N/m, σc1 = 0.03).
         #[arg(long)]
@@ -93,6 +93,26 @@ enum Command {
         /// its fastest round.
         #[arg(long, default_value_t = 3, requires = "plugin_costs")]
         rounds: usize,
+        /// Time a real FT4 scene instead of the plain bed: `ft4` (the thesis's 5977-sphere
+        /// scene, scenarios/ft4_bfe_5977.ron) or a scenario file with an FT4 tester. Its fill
+        /// runs once and is cached; the blade is put --depth below the bed surface (the
+        /// particles it would overlap removed) and turns on its helix; spin, the scene's
+        /// rolling model and FT4 sampling on, outputs off.
+        #[arg(long, conflicts_with_all = ["plugin_costs", "blade", "cohesion", "no_spin", "rolling"])]
+        scene: Option<String>,
+        /// With --scene: depth of the blade's bottom below the bed surface, mm.
+        #[arg(long, default_value_t = 15.0, requires = "scene")]
+        depth: f64,
+        /// With --scene: steps of blade motion before the timing starts.
+        #[arg(long, default_value_t = 2000, requires = "scene")]
+        warmup_steps: u64,
+        /// With --scene: a settled bed (restart file, e.g. a run's fill.restart.json) instead
+        /// of the scene's own fill.
+        #[arg(long, requires = "scene")]
+        bed: Option<PathBuf>,
+        /// With --scene: override a scenario field (`path=value`, RON), repeatable.
+        #[arg(long = "set", value_name = "PATH=VALUE", requires = "scene")]
+        sets: Vec<String>,
     },
     /// Convert GFX Material.in (and Control.in) into a scenario, printed as RON on stdout.
     ImportGfx {
@@ -181,6 +201,37 @@ enum Command {
 
 /// Runs `f` on a worker of a rayon pool of `threads` threads (default: all cores), so the
 /// step's parallel loops do not pay a cross-thread hand-off each time.
+/// Prints a bench result as one JSON line or as a short table.
+fn print_bench(r: &powdersim::bench::BenchResult, json: bool) -> anyhow::Result<()> {
+    if json {
+        println!("{}", serde_json::to_string(r)?);
+        return Ok(());
+    }
+    if let Some(s) = &r.scene {
+        println!(
+            "scene {} ({} rolling): bed surface {:.2} mm, blade from {:.2} to {:.2} mm ({:.1} to {:.1} mm deep), \
+             {} particles carved, {} FT4 samples",
+            s.scenario,
+            s.rolling_model,
+            1e3 * s.bed_surface_m,
+            1e3 * s.blade_start_m,
+            1e3 * s.blade_end_m,
+            1e3 * (s.bed_surface_m - s.blade_start_m),
+            1e3 * (s.bed_surface_m - s.blade_end_m),
+            s.carved,
+            s.ft4_samples
+        );
+    }
+    println!(
+        "{} particles, {} threads: {:.3e} particle-steps/s ({} steps in {:.2} s, {} neighbour builds, {} candidate pairs)",
+        r.particles, r.threads, r.particle_steps_per_second, r.steps, r.wall_seconds, r.neighbour_builds, r.candidate_pairs
+    );
+    for (stage, secs) in &r.stage_seconds {
+        println!("  {stage:<16} {:6.1} %", 100.0 * secs / r.wall_seconds);
+    }
+    Ok(())
+}
+
 fn with_pool<T: Send>(threads: Option<usize>, f: impl FnOnce() -> T + Send) -> anyhow::Result<T> {
     if threads == Some(0) {
         anyhow::bail!("--threads must be ≥ 1");
@@ -261,6 +312,9 @@ fn real_main(cli: Cli) -> anyhow::Result<ExitCode> {
                 "{}: {} after {} steps ({:.4} s simulated) in {:.1} s wall, {:.3e} particle-steps/s on {} threads",
                 s.scenario, s.status, s.steps, s.simulated_time, s.wall_seconds, s.particle_steps_per_second, s.threads
             );
+            if let Some(r) = s.blade_in_bed_particle_steps_per_second {
+                println!("with the blade in the bed: {r:.3e} particle-steps/s");
+            }
             println!(
                 "particles: {} at start, {} at end, {} lost; largest overlap {:.2} % of the diameter",
                 s.particles_initial,
@@ -379,7 +433,36 @@ fn real_main(cli: Cli) -> anyhow::Result<ExitCode> {
             no_spin,
             plugin_costs,
             rounds,
+            scene,
+            depth,
+            warmup_steps,
+            bed,
+            sets,
         } => {
+            if epsd && !rolling && scene.is_none() {
+                anyhow::bail!(
+                    "--epsd needs --rolling (or --scene, whose rolling resistance is on)"
+                );
+            }
+            if let Some(scene) = scene {
+                if !(depth.is_finite() && depth > 0.0) {
+                    anyhow::bail!("--depth {depth}: must be a positive number of millimetres");
+                }
+                let opts = powdersim::bench_scene::SceneBenchOptions {
+                    scene,
+                    sets,
+                    depth: depth * 1e-3,
+                    seconds,
+                    warmup_steps,
+                    epsd,
+                    bed,
+                };
+                let r = with_pool(threads, || {
+                    powdersim::bench_scene::bench_scene(&opts, !json)
+                })??;
+                print_bench(&r, json)?;
+                return Ok(ExitCode::SUCCESS);
+            }
             let opts = powdersim::bench::BenchOptions {
                 particles,
                 seconds,
@@ -402,17 +485,7 @@ fn real_main(cli: Cli) -> anyhow::Result<ExitCode> {
                 return Ok(ExitCode::SUCCESS);
             }
             let r = with_pool(threads, || powdersim::bench::bench(&opts, !json))??;
-            if json {
-                println!("{}", serde_json::to_string(&r)?);
-            } else {
-                println!(
-                    "{} particles, {} threads: {:.3e} particle-steps/s ({} steps in {:.2} s, {} neighbour builds, {} candidate pairs)",
-                    r.particles, r.threads, r.particle_steps_per_second, r.steps, r.wall_seconds, r.neighbour_builds, r.candidate_pairs
-                );
-                for (stage, secs) in &r.stage_seconds {
-                    println!("  {stage:<16} {:6.1} %", 100.0 * secs / r.wall_seconds);
-                }
-            }
+            print_bench(&r, json)?;
             Ok(ExitCode::SUCCESS)
         }
         Command::ImportGfx { material, control } => {

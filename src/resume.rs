@@ -88,6 +88,9 @@ pub struct DriverState {
     pub particle_steps: f64,
     /// Wall time of the main run's stepping so far, s.
     pub wall_seconds: f64,
+    /// (wall seconds, particle-steps) when the blade met the bed (FT4), if it has.
+    #[serde(default)]
+    pub blade_in_bed_from: Option<(f64, f64)>,
     /// Particles at the start of the main run.
     pub particles_initial: usize,
     /// The shortest collision time the run was started with, s.

@@ -107,6 +107,10 @@ pub struct Summary {
     pub wall_seconds: f64,
     /// particles × steps / wall seconds of the main run.
     pub particle_steps_per_second: f64,
+    /// particle-steps / wall seconds from the blade's arrival at the bed (FT4) to the end,
+    /// the part of an FT4 run that `powdersim bench --scene` measures.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub blade_in_bed_particle_steps_per_second: Option<f64>,
     /// Rayon threads.
     pub threads: usize,
     /// Largest overlap / (Ri + Rj) of the run.
@@ -337,6 +341,8 @@ fn run_from(
         ));
     }
     let mut particle_steps = resumed.as_ref().map_or(0.0, |s| s.driver.particle_steps);
+    // (wall seconds, particle-steps) when the blade met the bed
+    let mut blade_in_bed_from = resumed.as_ref().and_then(|s| s.driver.blade_in_bed_from);
     let wall_before = resumed.as_ref().map_or(0.0, |s| s.driver.wall_seconds);
     let mut n_now = sim.particle_count();
     let t_col = match &resumed {
@@ -348,7 +354,7 @@ fn run_from(
         |sim: &mut Simulation,
          log_file: &mut LogWriter,
          guards: &crate::guards::RunGuards,
-         (steps, particle_steps): (u64, f64),
+         (steps, particle_steps, blade_in_bed_from): (u64, f64, Option<(f64, f64)>),
          (bed_mass, bed_state): (f64, Option<powdersim_systems::bed::BedState>)|
          -> anyhow::Result<()> {
             log_file.drain(sim.world())?;
@@ -357,6 +363,7 @@ fn run_from(
                 crate::resume::DriverState {
                     steps,
                     particle_steps,
+                    blade_in_bed_from,
                     wall_seconds: wall_before + start.elapsed().as_secs_f64(),
                     particles_initial,
                     t_col,
@@ -392,6 +399,15 @@ fn run_from(
                 let t = sim.world().resource::<SimTime>().t;
                 bar.set_message(format!("t = {t:.4} s, {n_now} particles"));
                 log_file.drain(sim.world())?;
+                if blade_in_bed_from.is_none()
+                    && sim
+                        .world()
+                        .get_resource::<BladeArrival>()
+                        .is_some_and(|a| a.arrival.is_some())
+                {
+                    blade_in_bed_from =
+                        Some((wall_before + start.elapsed().as_secs_f64(), particle_steps));
+                }
             }
             if let Some(msg) = sim.halted().or_else(|| guards.after_step(&mut sim, steps)) {
                 status = format!("failed: {msg}");
@@ -406,7 +422,7 @@ fn run_from(
                     &mut sim,
                     &mut log_file,
                     &guards,
-                    (steps, particle_steps),
+                    (steps, particle_steps, blade_in_bed_from),
                     (bed_mass, bed_state),
                 )?;
             }
@@ -436,7 +452,7 @@ fn run_from(
             &mut sim,
             &mut log_file,
             &guards,
-            (steps, particle_steps),
+            (steps, particle_steps, blade_in_bed_from),
             (bed_mass, bed_state),
         );
         if let Err(e) = written {
@@ -522,6 +538,9 @@ fn run_from(
         } else {
             0.0
         },
+        blade_in_bed_particle_steps_per_second: blade_in_bed_from
+            .filter(|&(w, _)| wall > w)
+            .map(|(w, ps)| (particle_steps - ps) / (wall - w)),
         threads: rayon::current_num_threads(),
         max_overlap_ratio: counters.max_overlap_ratio,
         neighbour_builds: counters.neighbour_builds,

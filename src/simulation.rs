@@ -202,6 +202,16 @@ impl Simulation {
         bed::measure(&self.bed_particles(), area, floor)
     }
 
+    /// The pose of the wall body named `name`, if there is one.
+    pub fn wall_pose(&mut self, name: &str) -> Option<powdersim_systems::walls::Pose> {
+        let w = self.world();
+        let mut q = w.query::<(
+            &powdersim_systems::walls::WallBody,
+            &powdersim_systems::walls::Pose,
+        )>();
+        q.iter(w).find(|(b, _)| b.name == name).map(|(_, p)| *p)
+    }
+
     /// Height of the highest particle top, m.
     pub fn bed_top(&mut self) -> f64 {
         let w = self.world();

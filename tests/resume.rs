@@ -105,6 +105,7 @@ fn a_killed_run_resumed_ends_as_the_uninterrupted_run_bit_for_bit() {
         if [
             "wall_seconds",
             "particle_steps_per_second",
+            "blade_in_bed_particle_steps_per_second",
             "restart",
             "plots",
             "fill",

@@ -41,7 +41,17 @@ pub fn load(path: &Path, sets: &[String]) -> Result<LoadedScenario, ScenarioErro
             path.display()
         ))
     })?;
-    let mut scenario = parse(&text, path)?;
+    load_text(&text, path, sets)
+}
+
+/// Parses, overrides and validates scenario text as if read from `path` (whose folder
+/// relative paths in it are taken from).
+pub fn load_text(
+    text: &str,
+    path: &Path,
+    sets: &[String],
+) -> Result<LoadedScenario, ScenarioError> {
+    let mut scenario = parse(text, path)?;
     if !sets.is_empty() {
         scenario = apply_overrides(&scenario, sets)
             .map_err(|e| ScenarioError(format!("{}: {e}", path.display())))?;

@@ -349,6 +349,31 @@ mod tests {
     }
 
     #[test]
+    fn blade_winding_number_counts_the_parts_around_a_point() {
+        let p = BladeParams::default();
+        let m = ft4_blade(&p).unwrap();
+        let w = |x: f64, y: f64, z: f64| m.winding_number(DVec3::new(x, y, z));
+        let h = p.axial_height;
+        // inside blade 0 at mid-height (its cross-section lies along +x there)
+        assert!((w(0.008, 0.0, 0.5 * h) - 1.0).abs() < 1e-9);
+        assert!((w(-0.008, 0.0, 0.5 * h) - 1.0).abs() < 1e-9, "blade 1");
+        // between the blades, beyond the tip, below the hub: outside
+        assert!(w(0.0, 0.008, 0.5 * h).abs() < 1e-9);
+        assert!(w(0.0125, 0.0, 0.5 * h).abs() < 1e-9);
+        assert!(w(0.0, 0.0, -1e-4).abs() < 1e-9);
+        // the shaft, and the root of a blade buried in the hub (two parts)
+        assert!((w(0.0, 0.0, h + 0.01) - 1.0).abs() < 1e-9);
+        assert!((w(0.002, 0.0, 0.5 * h) - 2.0).abs() < 1e-9);
+        assert!(
+            (w(0.001, 0.0, 0.5 * h) - 1.0).abs() < 1e-9,
+            "inside the root: hub only"
+        );
+        // just outside the slab's face (half-thickness 0.75 mm) at mid-height
+        assert!(w(0.008, 0.8e-3, 0.5 * h).abs() < 1e-9);
+        assert!((w(0.008, 0.7e-3, 0.5 * h) - 1.0).abs() < 1e-9);
+    }
+
+    #[test]
     fn blade_twist_and_variants() {
         // Twist: the tip's bottom and top centre lines differ by the twist angle.
         let p = BladeParams {

@@ -99,6 +99,23 @@ impl BoundingBox {
     }
 }
 
+/// Winding number about `p` of the triangles `corners`: the sum of the solid angles they
+/// subtend at `p` (Van Oosterom & Strackee 1983, signed by the winding) over 4π. For a
+/// closed, outward-wound surface it is 1 at a point inside and 0 outside, whatever the
+/// shape; a point on the surface gets about ½.
+pub fn winding_number(corners: impl Iterator<Item = [DVec3; 3]>, p: DVec3) -> f64 {
+    let total: f64 = corners
+        .map(|[a, b, c]| {
+            let (a, b, c) = (a - p, b - p, c - p);
+            let (la, lb, lc) = (a.length(), b.length(), c.length());
+            let num = a.dot(b.cross(c));
+            let den = la * lb * lc + a.dot(b) * lc + a.dot(c) * lb + b.dot(c) * la;
+            2.0 * num.atan2(den)
+        })
+        .sum();
+    total / (4.0 * std::f64::consts::PI)
+}
+
 /// Whether the triangle with these corners has (numerically) zero area.
 pub fn is_degenerate(a: DVec3, b: DVec3, c: DVec3) -> bool {
     let longest = (b - a)
@@ -262,6 +279,16 @@ impl TriangleMesh {
             .sum()
     }
 
+    /// Winding number of the mesh about `p` ([`winding_number`]): 1 inside a closed,
+    /// outward-wound mesh, 0 outside, the number of parts containing `p` for a union of
+    /// overlapping closed parts (the FT4 blade).
+    pub fn winding_number(&self, p: DVec3) -> f64 {
+        winding_number(
+            (0..self.triangles.len()).filter_map(|t| self.checked_corners(t)),
+            p,
+        )
+    }
+
     /// Unit normal of triangle `t` (right-hand rule), or `None` if it is invalid or degenerate.
     pub fn triangle_normal(&self, t: usize) -> Option<DVec3> {
         let [a, b, c] = self.checked_corners(t)?;
@@ -328,6 +355,19 @@ mod tests {
             [3, 7, 5],
         ];
         TriangleMesh::new(v, t)
+    }
+
+    #[test]
+    fn winding_number_is_one_inside_zero_outside_half_on_a_face() {
+        let m = unit_cube();
+        assert!((m.winding_number(DVec3::splat(0.5)) - 1.0).abs() < 1e-12);
+        assert!((m.winding_number(DVec3::new(0.9, 0.1, 0.2)) - 1.0).abs() < 1e-12);
+        assert!(m.winding_number(DVec3::new(1.5, 0.5, 0.5)).abs() < 1e-12);
+        assert!(m.winding_number(DVec3::new(-3.0, 7.0, 2.0)).abs() < 1e-12);
+        assert!((m.winding_number(DVec3::new(0.5, 0.5, 1.0)) - 0.5).abs() < 1e-9);
+        let mut inverted = m.clone();
+        inverted.flip_winding();
+        assert!((inverted.winding_number(DVec3::splat(0.5)) + 1.0).abs() < 1e-12);
     }
 
     #[test]

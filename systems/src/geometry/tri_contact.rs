@@ -278,6 +278,18 @@ impl ContactMesh {
         &self.trimesh
     }
 
+    /// Winding number of the mesh about `p`, body frame ([`super::mesh::winding_number`]):
+    /// at least 1 inside a closed mesh, 0 outside.
+    pub fn winding_number(&self, p: DVec3) -> f64 {
+        let v = self.trimesh.vertices();
+        let corners = self
+            .trimesh
+            .indices()
+            .iter()
+            .map(|t| t.map(|i| v[i as usize]));
+        super::mesh::winding_number(corners, p)
+    }
+
     /// Number of triangles (after dropping degenerate ones).
     pub fn num_triangles(&self) -> usize {
         self.normals.len()
