@@ -36,6 +36,12 @@ impl V3x4 {
         }
     }
 
+    /// The same number in every component of every lane.
+    #[inline]
+    pub(crate) fn splat(v: f64x4) -> Self {
+        V3x4 { x: v, y: v, z: v }
+    }
+
     /// Unpacks into four vectors.
     #[inline]
     pub fn to_vecs(self) -> [Vec3; LANES] {
@@ -44,7 +50,7 @@ impl V3x4 {
     }
 
     #[inline]
-    fn add(self, o: Self) -> Self {
+    pub(crate) fn add(self, o: Self) -> Self {
         V3x4 {
             x: self.x + o.x,
             y: self.y + o.y,
@@ -53,7 +59,7 @@ impl V3x4 {
     }
 
     #[inline]
-    fn sub(self, o: Self) -> Self {
+    pub(crate) fn sub(self, o: Self) -> Self {
         V3x4 {
             x: self.x - o.x,
             y: self.y - o.y,
@@ -63,7 +69,7 @@ impl V3x4 {
 
     /// `s * self`, as glam's `f64 * DVec3`.
     #[inline]
-    fn scaled(self, s: f64x4) -> Self {
+    pub(crate) fn scaled(self, s: f64x4) -> Self {
         V3x4 {
             x: s * self.x,
             y: s * self.y,
@@ -73,13 +79,13 @@ impl V3x4 {
 
     /// As glam's `dot`: `(x x') + (y y') + (z z')`, left to right.
     #[inline]
-    fn dot(self, o: Self) -> f64x4 {
+    pub(crate) fn dot(self, o: Self) -> f64x4 {
         self.x * o.x + self.y * o.y + self.z * o.z
     }
 
     /// As glam's `cross`.
     #[inline]
-    fn cross(self, o: Self) -> Self {
+    pub(crate) fn cross(self, o: Self) -> Self {
         V3x4 {
             x: self.y * o.z - o.y * self.z,
             y: self.z * o.x - o.z * self.x,
@@ -89,7 +95,7 @@ impl V3x4 {
 
     /// Lane-wise `if mask { a } else { b }`.
     #[inline]
-    fn select(mask: f64x4, a: Self, b: Self) -> Self {
+    pub(crate) fn select(mask: f64x4, a: Self, b: Self) -> Self {
         V3x4 {
             x: mask.select(a.x, b.x),
             y: mask.select(a.y, b.y),
@@ -218,7 +224,7 @@ const ZERO3: V3x4 = V3x4 {
 impl V3x4 {
     /// `self * s`, as glam's `DVec3 * f64` (the same products as [`V3x4::scaled`]).
     #[inline]
-    fn scaled_after(self, s: f64x4) -> Self {
+    pub(crate) fn scaled_after(self, s: f64x4) -> Self {
         V3x4 {
             x: self.x * s,
             y: self.y * s,

@@ -1,6 +1,7 @@
 //! Contact laws (pure functions) and the contact passes that apply them.
 
 pub mod epsd;
+pub mod epsd_lanes;
 pub mod extra;
 pub mod lanes;
 pub mod lsd;

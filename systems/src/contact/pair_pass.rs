@@ -7,12 +7,13 @@
 //! gives each touching pair its rolling couple, by the same function and with the same
 //! inputs as the rolling pass would (bit for bit), while the pair is in cache.
 
+use super::epsd_lanes::{epsd_pair_lanes, EpsdPairLanes};
 use super::lanes::{lsd_pair_lanes, PairLanes, V3x4, LANES};
 use super::pass::LsdOptions;
 use super::rolling_pass::{prepare_pair_arrays, touching_pair_couple};
-use crate::material::PairTable;
+use crate::material::{PairParams, PairTable};
 use crate::neighbour::list::{PairList, PairResult};
-use crate::resources::RollingSettings;
+use crate::resources::{RollingModel, RollingSettings};
 use crate::store::{DisjointSlice, ParticleStore};
 use crate::Vec3;
 use rayon::prelude::*;
@@ -177,11 +178,8 @@ impl LaneContext<'_> {
                 let (k, i) = entry(l);
                 (k as usize, i as usize)
             });
-            let out = lsd_pair_lanes(
-                &self.gather(&lanes),
-                self.opt.spring_dt,
-                self.opt.clamp_tension,
-            );
+            let (input, js, params) = self.gather(&lanes);
+            let out = lsd_pair_lanes(&input, self.opt.spring_dt, self.opt.clamp_tension);
             let (force, moment, spring) = (
                 out.force.to_vecs(),
                 out.moment.to_vecs(),
@@ -189,6 +187,10 @@ impl LaneContext<'_> {
             );
             let normal_force = out.normal_force.to_array();
             max_ratio = max_ratio.max(out.overlap_ratio.reduce_max());
+            // SAFETY: the caller's contract.
+            let rolling = self.rolling.as_ref().map(|roll| unsafe {
+                self.epsd_lanes(roll, &input, (&lanes, &js, &params), out.normal_force)
+            });
             for (l, &(k, i)) in lanes.iter().enumerate().take(group.len()) {
                 let r = PairResult {
                     force: force[l],
@@ -205,20 +207,9 @@ impl LaneContext<'_> {
                     }
                     self.spring.write(k, spring[l]);
                     self.result.write(k, r);
-                    if let Some(roll) = &self.rolling {
-                        let j = self.partner[k] as usize;
-                        let s = self.store;
-                        let c = touching_pair_couple(
-                            s,
-                            self.table.get(s.material[i], s.material[j]),
-                            &roll.settings,
-                            (i, j),
-                            (normal_force[l], 0.0),
-                            (1.0, 1.0),
-                            roll.spring.get_mut(k),
-                            self.opt.spring_dt,
-                        );
-                        roll.couple.write(k, c.unwrap_or(Vec3::ZERO));
+                    if let (Some(roll), Some((couple, spring))) = (&self.rolling, &rolling) {
+                        roll.couple.write(k, couple[l]);
+                        roll.spring.write(k, spring[l]);
                     }
                 }
             }
@@ -226,18 +217,91 @@ impl LaneContext<'_> {
         max_ratio
     }
 
-    /// Packs the inputs of four `(pair, row)` entries.
+    /// The rolling couples and springs of four pairs whose LSD lanes gave `normal_force`
+    /// (the EPSD model four at a time; any other model pair by pair, as the rolling pass).
+    ///
+    /// # Safety
+    /// As [`LaneContext::run`]: the springs belong to the task's rows.
+    unsafe fn epsd_lanes(
+        &self,
+        roll: &LaneRolling,
+        input: &PairLanes,
+        (lanes, js, params): (
+            &[(usize, usize); LANES],
+            &[usize; LANES],
+            &[&PairParams; LANES],
+        ),
+        normal_force: f64x4,
+    ) -> ([Vec3; LANES], [Vec3; LANES]) {
+        let s = self.store;
+        // SAFETY: the caller's contract.
+        let spring = |l: usize| unsafe { *roll.spring.get_mut(lanes[l].0) };
+        let RollingModel::Epsd(e) = roll.settings.model else {
+            let nf = normal_force.to_array();
+            let mut out = ([Vec3::ZERO; LANES], [Vec3::ZERO; LANES]);
+            for l in 0..LANES {
+                let mut sp = spring(l);
+                out.0[l] = touching_pair_couple(
+                    s,
+                    params[l],
+                    &roll.settings,
+                    (lanes[l].1, js[l]),
+                    (nf[l], 0.0),
+                    (1.0, 1.0),
+                    &mut sp,
+                    self.opt.spring_dt,
+                )
+                .unwrap_or(Vec3::ZERO);
+                out.1[l] = sp;
+            }
+            return out;
+        };
+        let lanes_in = EpsdPairLanes {
+            d: input.d,
+            wi: input.wi,
+            wj: input.wj,
+            ri: input.ri,
+            rj: input.rj,
+            inv_mass: [
+                num4(|l| s.inv_mass[lanes[l].1]),
+                num4(|l| s.inv_mass[js[l]]),
+            ],
+            inv_inertia: [
+                num4(|l| s.inv_inertia[lanes[l].1]),
+                num4(|l| s.inv_inertia[js[l]]),
+            ],
+            kn: input.kn,
+            mu_r: num4(|l| params[l].mu_r),
+            muc_r: num4(|l| params[l].muc_r),
+            normal_force,
+            spring: vec4(spring),
+        };
+        let out = epsd_pair_lanes(
+            &lanes_in,
+            &e,
+            roll.settings.normal_force,
+            roll.settings.include_twist,
+            self.opt.spring_dt,
+        );
+        (out.couple.to_vecs(), out.spring.to_vecs())
+    }
+
+    /// Packs the inputs of four `(pair, row)` entries; also gives each lane's partner j
+    /// and pair parameters.
     ///
     /// # Safety
     /// As [`LaneContext::run`]: the springs read belong to the task's rows.
-    unsafe fn gather(&self, lanes: &[(usize, usize); LANES]) -> PairLanes {
+    unsafe fn gather<'t>(
+        &'t self,
+        lanes: &[(usize, usize); LANES],
+    ) -> (PairLanes, [usize; LANES], [&'t PairParams; LANES]) {
         let s = self.store;
         let js: [usize; LANES] = std::array::from_fn(|l| self.partner[lanes[l].0] as usize);
         let params: [_; LANES] =
             std::array::from_fn(|l| self.table.get(s.material[lanes[l].1], s.material[js[l]]));
         let [xi, yi, zi, ri] = f64x4::transpose(std::array::from_fn(|l| s.sphere[lanes[l].1]));
         let [xj, yj, zj, rj] = f64x4::transpose(std::array::from_fn(|l| s.sphere[js[l]]));
-        PairLanes {
+        let input = PairLanes {
             d: V3x4 {
                 x: xj - xi,
                 y: yj - yi,
@@ -256,7 +320,8 @@ impl LaneContext<'_> {
             mu: num4(|l| params[l].mu),
             // SAFETY: the caller's contract.
             spring: vec4(|l| unsafe { *self.spring.get_mut(lanes[l].0) }),
-        }
+        };
+        (input, js, params)
     }
 }
 

@@ -229,7 +229,8 @@ pub(crate) fn touching_pair_couple(
     let side =
         |i: usize| side_rolling_inertia(store.inv_mass[i], store.inv_inertia[i], store.radius[i]);
     let c = RollingContact {
-        n: d / dist,
+        // as the pair pass's lanes form it (super::epsd_lanes)
+        n: d * (1.0 / dist),
         rel_spin: store.omega[i] - store.omega[j],
         r_star,
         limit: r_star * (p.mu_r * fnorm + p.muc_r * fc),
