@@ -60,6 +60,9 @@ pub fn load_experiment(
         };
         format!("tester.Ft4.experiment: {e}{hint}")
     })?;
+    if let Some(p) = outside_traverse(loaded, spec, &export) {
+        return Err(format!("tester.Ft4.experiment: {}: {p}", path.display()));
+    }
     let energy = export
         .energy(&helix_motion(loaded, spec))
         .map_err(|e| format!("tester.Ft4.experiment: {}: {e}", path.display()))?;
@@ -68,6 +71,56 @@ pub fn load_experiment(
         export,
         energy,
     }))
+}
+
+/// Slack on the traverse's ends for an export's heights, m (the instrument logs about
+/// every 0.1 mm).
+const TRAVERSE_SLACK: f64 = 0.5e-3;
+
+/// The part of the export where the blade worked (force or torque not zero) that lies
+/// outside the blade's traverse in the scenario: its energies there would have nothing
+/// to compare with.
+fn outside_traverse(loaded: &LoadedScenario, spec: &Ft4Spec, export: &Ft4Export) -> Option<String> {
+    let (i, w) = loaded
+        .scenario
+        .walls
+        .iter()
+        .enumerate()
+        .find(|(_, w)| w.name == spec.blade)?;
+    let (lo, hi) = match &w.motion {
+        Motion::Ft4Helix {
+            start_height,
+            stop_height,
+            ..
+        } => (
+            start_height.min(*stop_height),
+            start_height.max(*stop_height),
+        ),
+        Motion::Ft4Programme(p) => (p.bottom, p.top),
+        _ => return None,
+    };
+    let loaded_heights = || {
+        export
+            .heights
+            .iter()
+            .zip(export.forces.iter().zip(&export.torques))
+            .filter(|(_, (f, t))| **f != 0.0 || **t != 0.0)
+            .map(|(h, _)| *h)
+    };
+    let low = loaded_heights().fold(f64::INFINITY, f64::min);
+    let high = loaded_heights().fold(f64::NEG_INFINITY, f64::max);
+    (low < lo - TRAVERSE_SLACK || high > hi + TRAVERSE_SLACK).then(|| {
+        format!(
+            "the blade works the bed from {:.2} to {:.2} mm in the export, outside walls[{i}] ({})'s traverse \
+             ({:.2} to {:.2} mm): its energy would be compared over a part the simulation does not run; make \
+             the traverse cover the export's heights, or trim the file to the traverse",
+            1e3 * high,
+            1e3 * low,
+            w.name,
+            1e3 * hi,
+            1e3 * lo
+        )
+    })
 }
 
 /// [`load_experiment`] after a run: a file that went bad since the scenario was checked is a warning, not a lost run.

@@ -1,5 +1,6 @@
 //! `check` refuses what `run` refuses before stepping, with the same message (issue 18,
-//! item 1; the cases so far: a fill region that cannot hold its count), and its numbers
+//! item 1; the cases so far: a fill region that cannot hold its count, and geometry that
+//! cannot work, item 2), and its numbers
 //! stay short whatever the input (a typo such as dt = 1e300 s is printed in engineering
 //! form, never as hundreds of digits).
 
@@ -51,6 +52,70 @@ fn check_and_run_refuse_an_overfull_fill_alike() {
     // and a good scenario passes check
     let (ok, text) = powdersim(&["check", scenario]);
     assert!(ok, "{text}");
+}
+
+#[test]
+fn check_and_run_refuse_geometry_that_cannot_work_alike() {
+    let scenario = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/ft4_quick.ron");
+    let scenario = scenario.to_str().unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let out = out.to_str().unwrap();
+    // ft4_quick: 1000 spheres r 1.2–1.5 mm poured into the 25 mm vessel (floor at 0,
+    // domain ±20 mm), split at 30 mm, the blade lowered onto the bed at 33 mm
+    let cases = [
+        // the domain cuts through the vessel
+        (
+            "domain.min=[-0.01,-0.01,-0.01]",
+            "walls[1] (vessel).shape: the cylinder's base circle (radius 12.50 mm)",
+        ),
+        // the floor lies below the domain
+        (
+            "walls.0.shape.Plane.point=[0,0,-0.5]",
+            "walls[0] (floor).shape: the plane through",
+        ),
+        // the fill is wider than the vessel it fills
+        (
+            "particles.Fill.region.Cylinder.radius=0.02",
+            "particles.Fill.region: 485 of the 1000 particles would be placed outside walls[1] (vessel)",
+        ),
+        // the blade's traverse ends below the floor
+        (
+            "walls.2.motion.Ft4Helix.stop_height=-0.001",
+            "walls[2] (blade).motion: Ft4Helix.stop_height: -1.00 mm is below the floor (0.00 mm)",
+        ),
+        // the blade would be lowered into the bed (split at 30 mm)
+        (
+            "walls.2.motion.Ft4Helix.start_height=0.02",
+            "walls[2] (blade).motion: Ft4Helix.start_height: the tool enters after the fill at 20.00 mm, \
+             inside the bed, whose surface is at least 30.00 mm (the split height)",
+        ),
+        // the split lies above any bed 1000 such spheres can make
+        (
+            "particles.Fill.split_height=0.09",
+            "particles.Fill.split_height: 90.00 mm lies above the bed",
+        ),
+    ];
+    for (set, key) in cases {
+        let (ok_check, check) = powdersim(&["check", scenario, "--set", set]);
+        let (ok_run, run) = powdersim(&["run", scenario, "--quiet", "--out", out, "--set", set]);
+        assert!(!ok_check, "check accepted --set {set}:\n{check}");
+        assert!(!ok_run, "run accepted --set {set}:\n{run}");
+        let (a, b) = (error_line(&check, key), error_line(&run, key));
+        assert!(a.is_some(), "check's output lacks {key:?}:\n{check}");
+        assert_eq!(a, b, "--set {set}: check and run word it differently");
+    }
+    // the bounds are not too tight: the shipped scenario passes, and so does a blade
+    // started just above the split
+    for sets in [
+        vec![],
+        vec!["--set", "walls.2.motion.Ft4Helix.start_height=0.0301"],
+    ] {
+        let mut args = vec!["check", scenario];
+        args.extend(sets);
+        let (ok, text) = powdersim(&args);
+        assert!(ok, "{text}");
+    }
 }
 
 #[test]

@@ -40,7 +40,16 @@ fn series() -> Vec<Ft4Sample> {
 /// ft4_quick with `tester.Ft4.experiment` set.
 fn quick_with_experiment(file: &str) -> Result<LoadedScenario, String> {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/ft4_quick.ron");
-    load(&path, &[format!("tester.Ft4.experiment={file}")]).map_err(|e| e.to_string())
+    // the export's blade works the bed from 52.05 mm down to 5.05 mm: the traverse must cover it
+    load(
+        &path,
+        &[
+            format!("tester.Ft4.experiment={file}"),
+            "walls.2.motion.Ft4Helix.start_height=0.05505".into(),
+            "walls.2.motion.Ft4Helix.stop_height=0.00505".into(),
+        ],
+    )
+    .map_err(|e| e.to_string())
 }
 
 #[test]
@@ -184,6 +193,26 @@ fn report_columns_experiment_bfe_and_plot_files() {
             assert!(svg.contains(label), "{name}.svg lacks the label {label:?}");
         }
     }
+}
+
+#[test]
+fn an_export_outside_the_traverse_fails_at_load_naming_both_ranges() {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/ft4_quick.ron");
+    // ft4_quick's blade runs from 33 mm to 5 mm; the export's loads it from 49.7 mm
+    let e = load(
+        &path,
+        &["tester.Ft4.experiment=data/ft4_example_export.csv".to_string()],
+    )
+    .map(|_| ())
+    .unwrap_err()
+    .to_string();
+    assert!(
+        e.contains("tester.Ft4.experiment")
+            && e.contains("ft4_example_export.csv")
+            && e.contains("from 49.70 to 5.05 mm in the export")
+            && e.contains("(33.00 to 5.00 mm)"),
+        "{e}"
+    );
 }
 
 #[test]

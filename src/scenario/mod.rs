@@ -1,6 +1,7 @@
 //! Scenarios: loading a RON file, `--set path=value` overrides, validation with errors
 //! that name the file, the field and the fix, and the derived time step.
 
+mod geometry;
 mod overrides;
 pub mod schema;
 
@@ -327,6 +328,7 @@ pub fn validate(s: &Scenario) -> Vec<String> {
         }
         ParticleSource::Restart(_) => {}
     }
+    out.extend(geometry::geometry_problems(s));
     out
 }
 
