@@ -32,8 +32,10 @@ pub struct EpsdPairLanes {
     pub kn: f64x4,
     /// Rolling friction coefficient μr of the pair.
     pub mu_r: f64x4,
-    /// Cohesive rolling coefficient μr,c of the pair (no cohesive force here: it adds 0).
+    /// Cohesive rolling coefficient μr,c of the pair.
     pub muc_r: f64x4,
+    /// Cohesive pull of the step |Fc|, N (zero without cohesion).
+    pub cohesion: f64x4,
     /// |Fn| of the step (with its dashpot), N.
     pub normal_force: f64x4,
     /// Stored rolling spring, N·m.
@@ -60,7 +62,13 @@ pub fn epsd_pair_lanes(
     let (zero, one, inf) = (f64x4::ZERO, f64x4::ONE, f64x4::splat(f64::INFINITY));
     let dist = c.d.dot(c.d).sqrt();
     let apart = dist.simd_gt(zero);
-    let n = c.d.scaled_after(one / dist);
+    // d / |d| component by component, as the scalar path (not d · (1/|d|): a resting
+    // EPSD bed is sensitive to that rounding, tests/stability_rest.rs)
+    let n = V3x4 {
+        x: c.d.x / dist,
+        y: c.d.y / dist,
+        z: c.d.z / dist,
+    };
     let r_star = c.ri * c.rj / (c.ri + c.rj);
     let fnorm = match normal_force {
         RollingNormalForce::Total => c.normal_force,
@@ -74,7 +82,7 @@ pub fn epsd_pair_lanes(
     let side_j = side(c.inv_mass[1], c.inv_inertia[1], c.rj);
     let inv = one / side_i + one / side_j;
     let rolling_inertia = inv.simd_gt(zero).select(one / inv, inf);
-    let limit = r_star * (c.mu_r * fnorm + c.muc_r * zero);
+    let limit = r_star * (c.mu_r * fnorm + c.muc_r * c.cohesion);
     let rel = c.wi.sub(c.wj);
     let w = if include_twist {
         rel
@@ -156,6 +164,7 @@ mod tests {
         kn: f64,
         mu_r: f64,
         normal_force: f64,
+        cohesion: f64,
         spring: Vec3,
     }
 
@@ -176,10 +185,10 @@ mod tests {
             RollingNormalForce::Total => p.normal_force,
             RollingNormalForce::Elastic => (p.kn * (p.ri + p.rj - dist)).max(0.0),
         };
-        let n = p.d * (1.0 / dist);
+        let n = p.d / dist;
         let side_i = side_rolling_inertia(p.inv_mass[0], p.inv_inertia[0], p.ri);
         let side_j = side_rolling_inertia(p.inv_mass[1], p.inv_inertia[1], p.rj);
-        let limit = r_star * (p.mu_r * fnorm + 0.1 * 0.0);
+        let limit = r_star * (p.mu_r * fnorm + 0.1 * p.cohesion);
         let w = driving_spin(p.wi - p.wj, n, twist);
         let kr = rolling_stiffness(e.stiffness_factor, p.kn, p.mu_r, r_star);
         let law = EpsdLaw {
@@ -238,6 +247,11 @@ mod tests {
             } else {
                 rng.random_range(0.0..0.1)
             },
+            cohesion: if case % 2 == 0 {
+                0.0
+            } else {
+                rng.random_range(0.0..0.01)
+            },
             spring: match case {
                 4 => Vec3::ZERO,
                 5 => dir * 1e-9, // along n: projects to zero
@@ -262,6 +276,7 @@ mod tests {
             kn: s(&|p| p.kn),
             mu_r: s(&|p| p.mu_r),
             muc_r: s(&|_| 0.1),
+            cohesion: s(&|p| p.cohesion),
             normal_force: s(&|p| p.normal_force),
             spring: v(&|p| p.spring),
         }

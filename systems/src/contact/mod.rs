@@ -1,5 +1,6 @@
 //! Contact laws (pure functions) and the contact passes that apply them.
 
+pub mod ct_lanes;
 pub mod epsd;
 pub mod epsd_lanes;
 pub mod extra;

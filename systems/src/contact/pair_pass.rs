@@ -273,6 +273,7 @@ impl LaneContext<'_> {
             kn: input.kn,
             mu_r: num4(|l| params[l].mu_r),
             muc_r: num4(|l| params[l].muc_r),
+            cohesion: f64x4::ZERO,
             normal_force,
             spring: vec4(spring),
         };

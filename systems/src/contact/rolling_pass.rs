@@ -12,10 +12,13 @@
 //!
 //! [`WallHistory::rolling`]: crate::neighbour::walls::WallHistory::rolling
 
+use super::ct_lanes::{ct_pair_lanes, CtPairLanes};
 use super::epsd::{
     driving_spin, epsd_couple, reduced_rolling_inertia, rolling_damping, rolling_stiffness,
     side_rolling_inertia, EpsdLaw,
 };
+use super::epsd_lanes::{epsd_pair_lanes, EpsdPairLanes};
+use super::lanes::{V3x4, LANES};
 use super::rolling::{reduced_radius, rolling_couple};
 use crate::material::{PairParams, PairTable};
 use crate::neighbour::list::PairList;
@@ -25,6 +28,7 @@ use crate::store::{DisjointSlice, ParticleStore};
 use crate::walls::WallStore;
 use crate::Vec3;
 use rayon::prelude::*;
+use wide::f64x4;
 
 /// Rows per parallel task (fixed, so results do not depend on the thread count).
 const ROWS_PER_TASK: usize = 128;
@@ -229,8 +233,7 @@ pub(crate) fn touching_pair_couple(
     let side =
         |i: usize| side_rolling_inertia(store.inv_mass[i], store.inv_inertia[i], store.radius[i]);
     let c = RollingContact {
-        // as the pair pass's lanes form it (super::epsd_lanes)
-        n: d * (1.0 / dist),
+        n: d / dist,
         rel_spin: store.omega[i] - store.omega[j],
         r_star,
         limit: r_star * (p.mu_r * fnorm + p.muc_r * fc),
@@ -240,8 +243,9 @@ pub(crate) fn touching_pair_couple(
     Some(contact_couple(settings, p, &c, spring, dt))
 }
 
-/// The pair half of [`rolling_pass`]. `count(i)` is i's touching contacts (constant
-/// torque's shared cap).
+/// The pair half of [`rolling_pass`], four touching pairs at a time
+/// ([`super::ct_lanes`], [`super::epsd_lanes`]; bit for bit [`touching_pair_couple`]).
+/// `count(i)` is i's touching contacts (constant torque's shared cap).
 fn pair_couples(
     store: &ParticleStore,
     pairs: &mut PairList,
@@ -251,68 +255,158 @@ fn pair_couples(
     count: &(impl Fn(usize) -> f64 + Sync),
 ) {
     let rows = pairs.rows();
-    let (row_start, partner, touching, result) = (
-        &pairs.row_start,
-        &pairs.partner,
-        &pairs.touching,
-        &pairs.result,
-    );
-    let cohesion = (pairs.cohesion.len() == pairs.len()).then_some(&pairs.cohesion);
-    let couple = DisjointSlice::new(&mut pairs.couple);
-    let has_springs = pairs.rolling_spring.len() == pairs.partner.len();
-    let springs = DisjointSlice::new(&mut pairs.rolling_spring);
+    let (row_start, touching) = (&pairs.row_start, &pairs.touching);
+    let lanes = PairCoupleLanes {
+        store,
+        table,
+        settings,
+        dt,
+        count,
+        partner: &pairs.partner,
+        result: &pairs.result,
+        cohesion: (pairs.cohesion.len() == pairs.len()).then_some(&pairs.cohesion),
+        couple: DisjointSlice::new(&mut pairs.couple),
+        springs: (pairs.rolling_spring.len() == pairs.partner.len())
+            .then(|| DisjointSlice::new(&mut pairs.rolling_spring)),
+    };
     (0..rows.div_ceil(ROWS_PER_TASK))
         .into_par_iter()
         .for_each(|t| {
             // Separated pairs get a zero couple (and spring); touching ones are queued
-            // (branch-free) and get theirs after each row: a branch on `touching` would
-            // be mispredicted for half the candidates.
-            let mut queue = Vec::with_capacity(64);
-            let mut spare = Vec3::ZERO;
+            // (branch-free: a branch on `touching` would be mispredicted for half the
+            // candidates) and get theirs four at a time.
+            let mut queue = [(0u32, 0u32); QUEUE];
+            let mut queued = 0;
             for i in t * ROWS_PER_TASK..((t + 1) * ROWS_PER_TASK).min(rows) {
                 let row = row_start[i] as usize..row_start[i + 1] as usize;
-                queue.clear();
-                queue.resize(row.len(), 0u32);
-                let mut queued = 0;
-                for k in row {
+                for (k, &touches) in row.clone().zip(&touching[row]) {
                     // SAFETY: pair k belongs to row i, which only this task visits.
                     unsafe {
-                        couple.write(k, Vec3::ZERO);
-                        if has_springs {
-                            let s = springs.get_mut(k);
-                            *s *= f64::from(u8::from(touching[k]));
+                        lanes.couple.write(k, Vec3::ZERO);
+                        if let Some(springs) = &lanes.springs {
+                            *springs.get_mut(k) *= f64::from(u8::from(touches));
                         }
                     }
-                    queue[queued] = k as u32;
-                    queued += usize::from(touching[k]);
-                }
-                for &k in &queue[..queued] {
-                    let (k, j) = (k as usize, partner[k as usize] as usize);
-                    let fc = cohesion.map_or(0.0, |c| c[k]);
-                    let counts = (count(i), count(j));
-                    // SAFETY: as above.
-                    unsafe {
-                        let spring = if has_springs {
-                            springs.get_mut(k)
-                        } else {
-                            &mut spare
-                        };
-                        let p = table.get(store.material[i], store.material[j]);
-                        let c = touching_pair_couple(
-                            store,
-                            p,
-                            settings,
-                            (i, j),
-                            (result[k].normal_force, fc),
-                            counts,
-                            spring,
-                            dt,
-                        );
-                        if let Some(c) = c {
-                            couple.write(k, c);
-                        }
+                    queue[queued] = (k as u32, i as u32);
+                    queued += usize::from(touches);
+                    if queued == QUEUE {
+                        // SAFETY: the queued pairs are rows of this task.
+                        unsafe { lanes.run(&queue) };
+                        queued = 0;
                     }
                 }
             }
+            // SAFETY: as above.
+            unsafe { lanes.run(&queue[..queued]) };
         });
+}
+
+/// Touching pairs queued before their couples are computed.
+const QUEUE: usize = 64;
+
+/// What the lanes of [`pair_couples`] read and write.
+struct PairCoupleLanes<'a, C> {
+    store: &'a ParticleStore,
+    table: &'a PairTable,
+    settings: &'a RollingSettings,
+    dt: f64,
+    count: &'a C,
+    partner: &'a [u32],
+    result: &'a [crate::neighbour::list::PairResult],
+    cohesion: Option<&'a Vec<f64>>,
+    couple: DisjointSlice<'a, Vec3>,
+    springs: Option<DisjointSlice<'a, Vec3>>,
+}
+
+impl<C: Fn(usize) -> f64 + Sync> PairCoupleLanes<'_, C> {
+    /// The couples (and EPSD springs) of the queued `(pair, row)` entries.
+    ///
+    /// # Safety
+    /// The pairs must belong to rows that only the calling task visits.
+    unsafe fn run(&self, queue: &[(u32, u32)]) {
+        let s = self.store;
+        for group in queue.chunks(LANES) {
+            // a short last group repeats its first entry in the spare lanes
+            let entry = |l: usize| group.get(l).copied().unwrap_or(group[0]);
+            let ks: [usize; LANES] = std::array::from_fn(|l| entry(l).0 as usize);
+            let is: [usize; LANES] = std::array::from_fn(|l| entry(l).1 as usize);
+            let js: [usize; LANES] = std::array::from_fn(|l| self.partner[ks[l]] as usize);
+            let params: [&PairParams; LANES] =
+                std::array::from_fn(|l| self.table.get(s.material[is[l]], s.material[js[l]]));
+            let v = |f: &dyn Fn(usize) -> Vec3| V3x4::from_vecs(std::array::from_fn(f));
+            let x = |f: &dyn Fn(usize) -> f64| f64x4::from_array(std::array::from_fn(f));
+            let d = v(&|l| s.pos[js[l]] - s.pos[is[l]]);
+            let (wi, wj) = (v(&|l| s.omega[is[l]]), v(&|l| s.omega[js[l]]));
+            let (ri, rj) = (x(&|l| s.radius[is[l]]), x(&|l| s.radius[js[l]]));
+            let kn = x(&|l| params[l].kn);
+            let mu_r = x(&|l| params[l].mu_r);
+            let muc_r = x(&|l| params[l].muc_r);
+            let cohesion = x(&|l| self.cohesion.map_or(0.0, |c| c[ks[l]]));
+            let normal_force = x(&|l| self.result[ks[l]].normal_force);
+            let inv_inertia = [x(&|l| s.inv_inertia[is[l]]), x(&|l| s.inv_inertia[js[l]])];
+            let (couple, spring) = match self.settings.model {
+                RollingModel::ConstantTorque => {
+                    let c = CtPairLanes {
+                        d,
+                        wi,
+                        wj,
+                        ri,
+                        rj,
+                        count: [x(&|l| (self.count)(is[l])), x(&|l| (self.count)(js[l]))],
+                        inv_inertia,
+                        kn,
+                        mu_r,
+                        muc_r,
+                        cohesion,
+                        normal_force,
+                    };
+                    let couple = ct_pair_lanes(
+                        &c,
+                        self.settings.normal_force,
+                        self.settings.include_twist,
+                        self.dt,
+                    );
+                    (couple.to_vecs(), None)
+                }
+                RollingModel::Epsd(e) => {
+                    let springs = self.springs.as_ref();
+                    // SAFETY: the caller's contract.
+                    let spring =
+                        |l: usize| springs.map_or(Vec3::ZERO, |sp| unsafe { *sp.get_mut(ks[l]) });
+                    let c = EpsdPairLanes {
+                        d,
+                        wi,
+                        wj,
+                        ri,
+                        rj,
+                        inv_mass: [x(&|l| s.inv_mass[is[l]]), x(&|l| s.inv_mass[js[l]])],
+                        inv_inertia,
+                        kn,
+                        mu_r,
+                        muc_r,
+                        cohesion,
+                        normal_force,
+                        spring: v(&spring),
+                    };
+                    let out = epsd_pair_lanes(
+                        &c,
+                        &e,
+                        self.settings.normal_force,
+                        self.settings.include_twist,
+                        self.dt,
+                    );
+                    (out.couple.to_vecs(), Some(out.spring.to_vecs()))
+                }
+            };
+            for (l, &k) in ks.iter().enumerate().take(group.len()) {
+                // SAFETY: the caller's contract.
+                unsafe {
+                    self.couple.write(k, couple[l]);
+                    if let (Some(springs), Some(spring)) = (&self.springs, &spring) {
+                        springs.write(k, spring[l]);
+                    }
+                }
+            }
+        }
+    }
 }
