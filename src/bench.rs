@@ -57,6 +57,10 @@ pub struct BenchResult {
     pub bed: String,
     /// Wall seconds per stage of the step during the measurement.
     pub stage_seconds: std::collections::BTreeMap<String, f64>,
+    /// Peak resident memory of the process (VmHWM), bytes, where the OS reports it.
+    pub peak_rss_bytes: Option<u64>,
+    /// `peak_rss_bytes` over the particle count.
+    pub bytes_per_particle: Option<f64>,
     /// With `--scene`: the scene, its bed and where the blade was.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub scene: Option<crate::bench_scene::SceneInfo>,
@@ -79,11 +83,28 @@ pub fn bench_material() -> MaterialProps {
     }
 }
 
-/// The bench scenario: `n` particles poured into a 25 mm cylinder and settled.
+/// The largest plain bed poured into the 25 mm vessel; a larger one gets a wider vessel
+/// of the same bed height, so that the cost per particle-step can be compared across N.
+pub const VESSEL_BED: usize = 6000;
+
+/// Radius of the bench vessel for `n` particles, m: 12.5 mm up to [`VESSEL_BED`] (and
+/// always with the blade), then growing as sqrt(n) so the bed keeps its height.
+pub fn bench_vessel_radius(n: usize, blade: bool) -> f64 {
+    if blade || n <= VESSEL_BED {
+        0.0125
+    } else {
+        0.0125 * (n as f64 / VESSEL_BED as f64).sqrt()
+    }
+}
+
+/// The bench scenario: `n` particles poured into a cylinder ([`bench_vessel_radius`])
+/// and settled.
 pub fn bench_scenario(n: usize, seed: u64, blade: bool) -> Scenario {
-    let r_vessel = 0.0125;
-    let per_layer = if blade { 95.0 } else { 120.0 };
+    let r_vessel = bench_vessel_radius(n, blade);
+    let widening = (r_vessel / 0.0125).powi(2);
+    let per_layer = if blade { 95.0 } else { 120.0 } * widening;
     let height = ((n as f64 / per_layer).ceil() + 2.0) * 1.8e-3 + 0.002;
+    let half_width = r_vessel + 0.0075;
     let mut materials = std::collections::BTreeMap::new();
     materials.insert("powder".to_string(), bench_material());
     materials.insert("wall".to_string(), bench_material());
@@ -104,8 +125,8 @@ pub fn bench_scenario(n: usize, seed: u64, blade: bool) -> Scenario {
             rebuild: RebuildRule::Displacement,
         },
         domain: DomainSpec {
-            min: Vec3::new(-0.02, -0.02, -0.01),
-            max: Vec3::new(0.02, 0.02, height + 0.02),
+            min: Vec3::new(-half_width, -half_width, -0.01),
+            max: Vec3::new(half_width, half_width, height + 0.02),
         },
         walls: vec![
             WallSpec {
@@ -190,7 +211,11 @@ pub fn bench_blade() -> WallSpec {
 }
 
 fn cache_path(n: usize, seed: u64, blade: bool) -> PathBuf {
-    let b = if blade { "-blade" } else { "" };
+    let b = match (blade, n > VESSEL_BED) {
+        (true, _) => "-blade",
+        (false, true) => "-wide",
+        (false, false) => "",
+    };
     std::env::temp_dir()
         .join("powdersim-bench")
         .join(format!("bed-{n}-seed{seed}{b}-v3.restart.json"))
@@ -338,7 +363,42 @@ impl Measured {
             candidate_pairs: pairs,
             bed_top,
             bed,
+            peak_rss_bytes: peak_rss(),
+            bytes_per_particle: peak_rss().map(|b| b as f64 / self.particles.max(1) as f64),
             scene: None,
         }
+    }
+}
+
+/// The process's peak resident set (VmHWM in /proc/self/status), bytes.
+pub fn peak_rss() -> Option<u64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let kb: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kb * 1024)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_larger_bed_gets_a_wider_vessel_of_the_same_height() {
+        let fill_height = |n: usize| match bench_scenario(n, 1, false).particles {
+            ParticleSource::Fill(f) => f.region.bounds().1.z,
+            _ => unreachable!(),
+        };
+        assert_eq!(bench_vessel_radius(6000, false), 0.0125);
+        assert!((bench_vessel_radius(24_000, false) - 0.025).abs() < 1e-15);
+        assert_eq!(bench_vessel_radius(500_000, true), 0.0125);
+        assert!((fill_height(24_000) - fill_height(6000)).abs() < 2e-3);
+        assert!((fill_height(500_000) - fill_height(6000)).abs() < 2e-3);
+        let s = bench_scenario(500_000, 1, false);
+        assert!(s.domain.max.x > bench_vessel_radius(500_000, false));
+        assert!(
+            crate::scenario::validate(&s).is_empty(),
+            "{:?}",
+            crate::scenario::validate(&s)
+        );
     }
 }

@@ -203,6 +203,8 @@ mod tests {
             wall_seconds: 1.0,
             neighbour_builds: 1,
             candidate_pairs: 0,
+            peak_rss_bytes: None,
+            bytes_per_particle: None,
             scene: None,
             bed_top: 0.0,
             bed: String::new(),

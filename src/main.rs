@@ -229,6 +229,12 @@ fn print_bench(r: &powdersim::bench::BenchResult, json: bool) -> anyhow::Result<
     for (stage, secs) in &r.stage_seconds {
         println!("  {stage:<16} {:6.1} %", 100.0 * secs / r.wall_seconds);
     }
+    if let (Some(b), Some(per)) = (r.peak_rss_bytes, r.bytes_per_particle) {
+        println!(
+            "peak memory {:.1} MiB ({per:.0} bytes per particle)",
+            b as f64 / 1048576.0
+        );
+    }
     Ok(())
 }
 

@@ -155,16 +155,26 @@ fn energy_growth_of_an_undamped_gfx_run_is_detected_and_verlet_is_not_flagged() 
 #[test]
 fn a_blade_entering_into_the_settled_bed_stops_the_run_and_says_why() {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/ft4_quick.ron");
-    let sets = [
+    let mut sets = [
         "particles.count=300",
         "particles.region.Cylinder.height=0.04",
         "particles.split_height=0.012",
-        // the bed's top is about 13 mm: a blade starting at 10 mm is spawned inside it
+        // the bed's top is about 13 mm; even at random close packing these 300 spheres
+        // reach 10.12 mm, so a blade starting at 10 mm is refused before the run
         "walls.2.motion.Ft4Helix.start_height=0.010",
         "time.duration=0.01",
         "output.vtk=null",
     ]
     .map(String::from);
+    let refused = load(&path, &sets).map(|_| ()).unwrap_err().to_string();
+    assert!(
+        refused.contains(
+            "Ft4Helix.start_height: the tool enters after the fill at 10.00 mm, inside the bed"
+        ),
+        "{refused}"
+    );
+    // at 10.5 mm it passes the bound but is still inside the poured bed: the run says why
+    sets[3] = "walls.2.motion.Ft4Helix.start_height=0.0105".into();
     let loaded = load(&path, &sets).unwrap();
     let dir = tempfile::tempdir().unwrap();
     let s = run_loaded_in(loaded, dir.path());

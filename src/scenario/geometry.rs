@@ -9,7 +9,7 @@
 //! a packing of 0.3, looser than any poured powder here, cohesive ones included.
 
 use super::schema::*;
-use powdersim_systems::fill::{place, FillRegion};
+use powdersim_systems::fill::FillRegion;
 use powdersim_systems::walls::analytic::AnalyticShape;
 use powdersim_systems::walls::kinematics::{HelixDirection, Motion};
 use powdersim_systems::{Quat, Vec3};
@@ -22,8 +22,9 @@ const LOOSEST_PACKING: f64 = 0.3;
 /// Slack for round-off in the comparisons, m.
 const TOLERANCE: f64 = 1e-9;
 
-/// Every geometry problem of `s`, as "field: problem (fix)".
-pub fn geometry_problems(s: &Scenario) -> Vec<String> {
+/// Every geometry problem of `s`, as "field: problem (fix)"; `placed` is where its fill
+/// puts its particles (None: no fill, or one its region cannot hold).
+pub fn geometry_problems(s: &Scenario, placed: Option<&[(Vec3, f64)]>) -> Vec<String> {
     let mut out = Vec::new();
     for (i, w) in s.walls.iter().enumerate() {
         if let Some(p) = analytic_outside_domain(w, &s.domain) {
@@ -40,7 +41,7 @@ pub fn geometry_problems(s: &Scenario) -> Vec<String> {
         // a wall out of place: the bed's bounds below would follow from it, not add to it
         return out;
     }
-    let Ok(placed) = place(&f.region, f.count, &f.radius, s.seed) else {
+    let Some(placed) = placed else {
         return out; // the capacity check reports it
     };
     let vessel = s
@@ -50,7 +51,7 @@ pub fn geometry_problems(s: &Scenario) -> Vec<String> {
         .find_map(|(i, w)| vertical_cylinder(w).map(|c| (i, w, c)))
         .filter(|(_, _, c)| c.holds_axis_of(&f.region));
     if let Some((i, w, c)) = vessel {
-        if let Some(p) = wider_than_vessel(&placed, &c, i, w) {
+        if let Some(p) = wider_than_vessel(placed, &c, i, w) {
             out.push(format!("particles.Fill.region: {p}"));
         }
     }

@@ -99,10 +99,13 @@ pub fn parse(text: &str, path: &Path) -> Result<Scenario, ScenarioError> {
 /// boxes and the fix. The placement is the fill's own (its lattice, from the bottom of
 /// the region up), so a region taller than the domain is fine while the particles it
 /// needs fit inside.
-fn fill_outside_domain(f: &FillSpec, seed: u64, domain: &DomainSpec) -> Option<String> {
+fn fill_outside_domain(
+    f: &FillSpec,
+    placed: Option<&[(Vec3, f64)]>,
+    domain: &DomainSpec,
+) -> Option<String> {
     // an overfull region is reported by the capacity check
-    let placed = powdersim_systems::fill::place(&f.region, f.count, &f.radius, seed).ok()?;
-    let outside = placed
+    let outside = placed?
         .iter()
         .filter(|(c, _)| !(c.cmpge(domain.min).all() && c.cmple(domain.max).all()))
         .count();
@@ -122,9 +125,21 @@ fn fill_outside_domain(f: &FillSpec, seed: u64, domain: &DomainSpec) -> Option<S
     })
 }
 
+/// Largest fill whose placement the checks work out (the domain and geometry checks
+/// are skipped above it; the run still places and reports losses).
+pub const PLACEMENT_CHECK_LIMIT: usize = 2_000_000;
+
 /// Every problem of a scenario, each as "field: problem (fix)".
 pub fn validate(s: &Scenario) -> Vec<String> {
     let mut out = Vec::new();
+    // where the fill puts its particles (once: the domain and geometry checks use it;
+    // not for fills so large that placing them would take seconds and gigabytes here)
+    let placed = match &s.particles {
+        ParticleSource::Fill(f) if f.count <= PLACEMENT_CHECK_LIMIT => {
+            powdersim_systems::fill::place(&f.region, f.count, &f.radius, s.seed).ok()
+        }
+        _ => None,
+    };
     if s.materials.is_empty() {
         out.push("materials: no material is defined (add at least one)".into());
     }
@@ -298,7 +313,7 @@ pub fn validate(s: &Scenario) -> Vec<String> {
             if !f.velocity.is_finite() {
                 out.push("particles.Fill.velocity: must be finite".into());
             }
-            out.extend(fill_outside_domain(f, s.seed, &s.domain));
+            out.extend(fill_outside_domain(f, placed.as_deref(), &s.domain));
             out.extend(settle_problems(&f.settle));
         }
         ParticleSource::List(list) => {
@@ -328,7 +343,7 @@ pub fn validate(s: &Scenario) -> Vec<String> {
         }
         ParticleSource::Restart(_) => {}
     }
-    out.extend(geometry::geometry_problems(s));
+    out.extend(geometry::geometry_problems(s, placed.as_deref()));
     out
 }
 
