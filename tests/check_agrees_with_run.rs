@@ -28,19 +28,13 @@ fn error_line(text: &str, key: &str) -> Option<String> {
     })
 }
 
-#[test]
-fn check_and_run_refuse_an_overfull_fill_alike() {
-    let scenario =
-        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/fill_quick.ron");
-    let scenario = scenario.to_str().unwrap();
+/// Each `(--set, key)` case: check and run both refuse the scenario, and the line with
+/// `key` is the same in both.
+fn refused_alike(scenario: &str, cases: &[(&str, &str)]) {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("out");
     let out = out.to_str().unwrap();
-    let cases = [(
-        "particles.Fill.count=1000000000000",
-        "particles.Fill: the fill region holds at most",
-    )];
-    for (set, key) in cases {
+    for &(set, key) in cases {
         let (ok_check, check) = powdersim(&["check", scenario, "--set", set]);
         let (ok_run, run) = powdersim(&["run", scenario, "--quiet", "--out", out, "--set", set]);
         assert!(!ok_check, "check accepted --set {set}:\n{check}");
@@ -49,6 +43,18 @@ fn check_and_run_refuse_an_overfull_fill_alike() {
         assert!(a.is_some(), "check's output lacks {key:?}:\n{check}");
         assert_eq!(a, b, "--set {set}: check and run word it differently");
     }
+}
+
+#[test]
+fn check_and_run_refuse_an_overfull_fill_alike() {
+    let scenario =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/fill_quick.ron");
+    let scenario = scenario.to_str().unwrap();
+    let cases = [(
+        "particles.Fill.count=1000000000000",
+        "particles.Fill: the fill region holds at most",
+    )];
+    refused_alike(scenario, &cases);
     // and a good scenario passes check
     let (ok, text) = powdersim(&["check", scenario]);
     assert!(ok, "{text}");
@@ -58,9 +64,6 @@ fn check_and_run_refuse_an_overfull_fill_alike() {
 fn check_and_run_refuse_geometry_that_cannot_work_alike() {
     let scenario = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/ft4_quick.ron");
     let scenario = scenario.to_str().unwrap();
-    let dir = tempfile::tempdir().unwrap();
-    let out = dir.path().join("out");
-    let out = out.to_str().unwrap();
     // ft4_quick: 1000 spheres r 1.2–1.5 mm poured into the 25 mm vessel (floor at 0,
     // domain ±20 mm), split at 30 mm, the blade lowered onto the bed at 33 mm
     let cases = [
@@ -96,15 +99,7 @@ fn check_and_run_refuse_geometry_that_cannot_work_alike() {
             "particles.Fill.split_height: 90.00 mm lies above the bed",
         ),
     ];
-    for (set, key) in cases {
-        let (ok_check, check) = powdersim(&["check", scenario, "--set", set]);
-        let (ok_run, run) = powdersim(&["run", scenario, "--quiet", "--out", out, "--set", set]);
-        assert!(!ok_check, "check accepted --set {set}:\n{check}");
-        assert!(!ok_run, "run accepted --set {set}:\n{run}");
-        let (a, b) = (error_line(&check, key), error_line(&run, key));
-        assert!(a.is_some(), "check's output lacks {key:?}:\n{check}");
-        assert_eq!(a, b, "--set {set}: check and run word it differently");
-    }
+    refused_alike(scenario, &cases);
     // the bounds are not too tight: the shipped scenario passes, and so does a blade
     // started just above the split
     for sets in [

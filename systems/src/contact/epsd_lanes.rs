@@ -1,46 +1,11 @@
 //! The EPSD rolling law of [`super::epsd`] on four touching pairs at once, for the pair
-//! pass (after the LSD lanes of the same four, whose |Fn| it takes).
-//!
-//! As in [`super::lanes`], every lane does the floating-point operations of the scalar
-//! path ([`super::rolling_pass::touching_pair_couple`] with the EPSD model: the normal,
-//! R*, the limit, kr, Ir, Cr, the spring's rotation, increment and limit) in the same
-//! order without fused multiply–adds, and branches become selects, so the couples and
-//! springs are bit for bit the scalar ones (tested below).
+//! pass (after the LSD lanes of the same four, whose |Fn| it takes) and the rolling pass;
+//! bit for bit the scalar path (see [`super::rolling_lanes`]; tested below).
 
 use super::lanes::V3x4;
+use super::rolling_lanes::{rolling_frame, RollingPairLanes};
 use crate::resources::{EpsdParams, RollingNormalForce};
 use wide::f64x4;
-
-/// Inputs of the rolling couples of four touching pairs.
-#[derive(Clone, Copy, Debug)]
-pub struct EpsdPairLanes {
-    /// Centre of j minus centre of i, m.
-    pub d: V3x4,
-    /// Spin of i, rad/s.
-    pub wi: V3x4,
-    /// Spin of j, rad/s.
-    pub wj: V3x4,
-    /// Radius of i, m.
-    pub ri: f64x4,
-    /// Radius of j, m.
-    pub rj: f64x4,
-    /// Inverse masses of i and j, 1/kg.
-    pub inv_mass: [f64x4; 2],
-    /// Inverse moments of inertia of i and j, 1/(kg·m²).
-    pub inv_inertia: [f64x4; 2],
-    /// Normal stiffness kn of the pair, N/m.
-    pub kn: f64x4,
-    /// Rolling friction coefficient μr of the pair.
-    pub mu_r: f64x4,
-    /// Cohesive rolling coefficient μr,c of the pair.
-    pub muc_r: f64x4,
-    /// Cohesive pull of the step |Fc|, N (zero without cohesion).
-    pub cohesion: f64x4,
-    /// |Fn| of the step (with its dashpot), N.
-    pub normal_force: f64x4,
-    /// Stored rolling spring, N·m.
-    pub spring: V3x4,
-}
 
 /// The rolling couples of four pairs.
 #[derive(Clone, Copy, Debug)]
@@ -51,45 +16,27 @@ pub struct EpsdLaneResults {
     pub spring: V3x4,
 }
 
-/// The EPSD couples of four touching pairs; `dt` advances the springs (0 while priming).
+/// The EPSD couples of four touching pairs with inverse masses `inv_mass` (of i and j)
+/// and stored rolling springs `spring`; `dt` advances the springs (0 while priming).
 pub fn epsd_pair_lanes(
-    c: &EpsdPairLanes,
+    c: &RollingPairLanes,
+    (inv_mass, spring): ([f64x4; 2], V3x4),
     e: &EpsdParams,
     normal_force: RollingNormalForce,
     include_twist: bool,
     dt: f64,
 ) -> EpsdLaneResults {
     let (zero, one, inf) = (f64x4::ZERO, f64x4::ONE, f64x4::splat(f64::INFINITY));
-    let dist = c.d.dot(c.d).sqrt();
-    let apart = dist.simd_gt(zero);
-    // d / |d| component by component, as the scalar path (not d · (1/|d|): a resting
-    // EPSD bed is sensitive to that rounding, tests/stability_rest.rs)
-    let n = V3x4 {
-        x: c.d.x / dist,
-        y: c.d.y / dist,
-        z: c.d.z / dist,
-    };
-    let r_star = c.ri * c.rj / (c.ri + c.rj);
-    let fnorm = match normal_force {
-        RollingNormalForce::Total => c.normal_force,
-        RollingNormalForce::Elastic => (c.kn * (c.ri + c.rj - dist)).max(zero),
-    };
+    let f = rolling_frame(c, normal_force, include_twist);
     let side = |im: f64x4, ii: f64x4, r: f64x4| {
         let valid = ii.simd_gt(zero) & im.simd_gt(zero);
         valid.select(one / ii + r * r / im, inf)
     };
-    let side_i = side(c.inv_mass[0], c.inv_inertia[0], c.ri);
-    let side_j = side(c.inv_mass[1], c.inv_inertia[1], c.rj);
+    let side_i = side(inv_mass[0], c.inv_inertia[0], c.ri);
+    let side_j = side(inv_mass[1], c.inv_inertia[1], c.rj);
     let inv = one / side_i + one / side_j;
     let rolling_inertia = inv.simd_gt(zero).select(one / inv, inf);
-    let limit = r_star * (c.mu_r * fnorm + c.muc_r * c.cohesion);
-    let rel = c.wi.sub(c.wj);
-    let w = if include_twist {
-        rel
-    } else {
-        rel.sub(n.scaled(rel.dot(n)))
-    };
-    let kr = f64x4::splat(e.stiffness_factor) * c.kn * c.mu_r * c.mu_r * r_star * r_star;
+    let kr = f64x4::splat(e.stiffness_factor) * c.kn * c.mu_r * c.mu_r * f.r_star * f.r_star;
     let cr = if e.damping_ratio > 0.0 {
         let finite = rolling_inertia.simd_lt(inf);
         let cr = f64x4::splat(e.damping_ratio) * f64x4::splat(2.0) * (rolling_inertia * kr).sqrt();
@@ -97,26 +44,27 @@ pub fn epsd_pair_lanes(
     } else {
         zero
     };
+    let n = f.n;
     let rotated = if include_twist {
-        let along = c.spring.dot(n);
-        rotate_into_plane(c.spring.sub(n.scaled(along)), n).add(n.scaled(along))
+        let along = spring.dot(n);
+        rotate_into_plane(spring.sub(n.scaled(along)), n).add(n.scaled(along))
     } else {
-        rotate_into_plane(c.spring, n)
+        rotate_into_plane(spring, n)
     };
-    let trial = rotated.sub(w.scaled(kr * f64x4::splat(dt)));
+    let trial = rotated.sub(f.w.scaled(kr * f64x4::splat(dt)));
     let m2 = trial.dot(trial);
-    let at_limit = m2.simd_gt(limit * limit);
-    let scale_back = m2.simd_gt(zero) & limit.simd_gt(zero);
+    let at_limit = m2.simd_gt(f.limit * f.limit);
+    let scale_back = m2.simd_gt(zero) & f.limit.simd_gt(zero);
     let on_limit = V3x4::select(
         scale_back,
-        trial.scaled_after(limit / m2.sqrt()),
+        trial.scaled_after(f.limit / m2.sqrt()),
         V3x4::splat(zero),
     );
-    let spring = V3x4::select(at_limit, on_limit, trial);
-    let couple = V3x4::select(at_limit, on_limit, trial.sub(w.scaled(cr)));
+    let new_spring = V3x4::select(at_limit, on_limit, trial);
+    let couple = V3x4::select(at_limit, on_limit, trial.sub(f.w.scaled(cr)));
     EpsdLaneResults {
-        couple: V3x4::select(apart, couple, V3x4::splat(zero)),
-        spring: V3x4::select(apart, spring, c.spring),
+        couple: V3x4::select(f.apart, couple, V3x4::splat(zero)),
+        spring: V3x4::select(f.apart, new_spring, spring),
     }
 }
 
@@ -147,30 +95,15 @@ mod tests {
     };
     use crate::contact::lanes::LANES;
     use crate::contact::rolling::reduced_radius;
+    use crate::contact::rolling_lanes::test_support::*;
     use crate::Vec3;
-    use rand::{Rng, SeedableRng};
+    use rand::SeedableRng;
     use rand_chacha::ChaCha8Rng;
-
-    /// One pair's inputs in scalar form.
-    #[derive(Clone, Copy, Debug)]
-    struct Pair {
-        d: Vec3,
-        wi: Vec3,
-        wj: Vec3,
-        ri: f64,
-        rj: f64,
-        inv_mass: [f64; 2],
-        inv_inertia: [f64; 2],
-        kn: f64,
-        mu_r: f64,
-        normal_force: f64,
-        cohesion: f64,
-        spring: Vec3,
-    }
 
     /// The scalar path of `touching_pair_couple` for the EPSD model.
     fn scalar(
         p: &Pair,
+        spring: Vec3,
         e: &EpsdParams,
         nf: RollingNormalForce,
         twist: bool,
@@ -178,107 +111,35 @@ mod tests {
     ) -> (Vec3, Vec3) {
         let dist = p.d.length();
         if dist == 0.0 {
-            return (Vec3::ZERO, p.spring);
+            return (Vec3::ZERO, spring);
         }
         let r_star = reduced_radius(p.ri, p.rj);
-        let fnorm = match nf {
-            RollingNormalForce::Total => p.normal_force,
-            RollingNormalForce::Elastic => (p.kn * (p.ri + p.rj - dist)).max(0.0),
-        };
         let n = p.d / dist;
         let side_i = side_rolling_inertia(p.inv_mass[0], p.inv_inertia[0], p.ri);
         let side_j = side_rolling_inertia(p.inv_mass[1], p.inv_inertia[1], p.rj);
-        let limit = r_star * (p.mu_r * fnorm + 0.1 * p.cohesion);
+        let limit = r_star * (p.mu_r * fnorm(p, nf) + MUC_R * p.cohesion);
         let w = driving_spin(p.wi - p.wj, n, twist);
-        let kr = rolling_stiffness(e.stiffness_factor, p.kn, p.mu_r, r_star);
+        let kr = rolling_stiffness(e.stiffness_factor, KN, p.mu_r, r_star);
         let law = EpsdLaw {
             kr,
             cr: rolling_damping(e.damping_ratio, reduced_rolling_inertia(side_i, side_j), kr),
             limit,
         };
-        let mut s = p.spring;
+        let mut s = spring;
         let c = epsd_couple(&mut s, n, w, &law, twist, dt);
         (c, s)
     }
 
-    fn random_vec(rng: &mut ChaCha8Rng, scale: f64) -> Vec3 {
-        Vec3::new(
-            rng.random_range(-1.0..1.0),
-            rng.random_range(-1.0..1.0),
-            rng.random_range(-1.0..1.0),
-        ) * scale
-    }
-
-    /// A touching pair; `case` picks the corner cases the scalar branches take.
-    fn random_pair(rng: &mut ChaCha8Rng, case: usize) -> Pair {
-        let (ri, rj): (f64, f64) = (
-            rng.random_range(0.7e-3..0.9e-3),
-            rng.random_range(0.7e-3..0.9e-3),
-        );
-        let dir = random_vec(rng, 1.0).normalize_or(Vec3::X);
-        let (mi, mj) = (2500.0 * 4.19 * ri.powi(3), 2500.0 * 4.19 * rj.powi(3));
-        let kn = 1e5;
-        let mu_r = 0.2;
-        let limit_scale = mu_r * 0.5 * ri * 0.05;
-        Pair {
-            d: if case == 0 {
-                Vec3::ZERO
-            } else {
-                dir * (ri + rj) * rng.random_range(0.9..0.9999)
-            },
-            wi: random_vec(rng, if case == 1 { 0.0 } else { 20.0 }),
-            wj: random_vec(rng, 20.0),
-            ri,
-            rj,
-            inv_mass: [1.0 / mi, 1.0 / mj],
-            // case 2: i does not spin (infinite rolling inertia on its side)
-            inv_inertia: [
-                if case == 2 {
-                    0.0
-                } else {
-                    1.0 / (0.4 * mi * ri * ri)
-                },
-                1.0 / (0.4 * mj * rj * rj),
-            ],
-            kn,
-            mu_r,
-            normal_force: if case == 3 {
-                0.0
-            } else {
-                rng.random_range(0.0..0.1)
-            },
-            cohesion: if case % 2 == 0 {
-                0.0
-            } else {
-                rng.random_range(0.0..0.01)
-            },
-            spring: match case {
-                4 => Vec3::ZERO,
-                5 => dir * 1e-9, // along n: projects to zero
-                6 => dir.any_orthonormal_vector() * 1e-7, // in the plane: no rescale
-                7 => random_vec(rng, 10.0 * limit_scale), // beyond the limit
-                _ => random_vec(rng, limit_scale),
-            },
-        }
-    }
-
-    fn lanes_of(p: &[Pair; LANES]) -> EpsdPairLanes {
-        let v = |f: &dyn Fn(&Pair) -> Vec3| V3x4::from_vecs(std::array::from_fn(|l| f(&p[l])));
-        let s = |f: &dyn Fn(&Pair) -> f64| f64x4::from_array(std::array::from_fn(|l| f(&p[l])));
-        EpsdPairLanes {
-            d: v(&|p| p.d),
-            wi: v(&|p| p.wi),
-            wj: v(&|p| p.wj),
-            ri: s(&|p| p.ri),
-            rj: s(&|p| p.rj),
-            inv_mass: [s(&|p| p.inv_mass[0]), s(&|p| p.inv_mass[1])],
-            inv_inertia: [s(&|p| p.inv_inertia[0]), s(&|p| p.inv_inertia[1])],
-            kn: s(&|p| p.kn),
-            mu_r: s(&|p| p.mu_r),
-            muc_r: s(&|_| 0.1),
-            cohesion: s(&|p| p.cohesion),
-            normal_force: s(&|p| p.normal_force),
-            spring: v(&|p| p.spring),
+    /// A stored spring for `p`; `case` picks zero, along n, in the plane, beyond the limit.
+    fn random_spring(rng: &mut ChaCha8Rng, p: &Pair, case: usize) -> Vec3 {
+        let dir = p.d.normalize_or(Vec3::X);
+        let limit_scale = 0.2 * 0.5 * p.ri * 0.05;
+        match case {
+            0 => Vec3::ZERO,
+            1 => dir * 1e-9,                          // along n: projects to zero
+            2 => dir.any_orthonormal_vector() * 1e-7, // in the plane: no rescale
+            3 => random_vec(rng, 10.0 * limit_scale), // beyond the limit
+            _ => random_vec(rng, limit_scale),
         }
     }
 
@@ -289,6 +150,12 @@ mod tests {
         for round in 0..4000 {
             let pairs: [Pair; LANES] =
                 std::array::from_fn(|l| random_pair(&mut rng, (round * LANES + l) % 12));
+            let springs: [Vec3; LANES] =
+                std::array::from_fn(|l| random_spring(&mut rng, &pairs[l], (round + l) % 7));
+            let inv_mass = [
+                num4(&pairs, |p| p.inv_mass[0]),
+                num4(&pairs, |p| p.inv_mass[1]),
+            ];
             for (e, nf, twist, dt) in [
                 (
                     EpsdParams::default(),
@@ -307,10 +174,17 @@ mod tests {
                 ),
                 (EpsdParams::default(), RollingNormalForce::Total, true, 0.0),
             ] {
-                let out = epsd_pair_lanes(&lanes_of(&pairs), &e, nf, twist, dt);
+                let out = epsd_pair_lanes(
+                    &lanes_of(&pairs),
+                    (inv_mass, V3x4::from_vecs(springs)),
+                    &e,
+                    nf,
+                    twist,
+                    dt,
+                );
                 let (couple, spring) = (out.couple.to_vecs(), out.spring.to_vecs());
                 for l in 0..LANES {
-                    let (c, s) = scalar(&pairs[l], &e, nf, twist, dt);
+                    let (c, s) = scalar(&pairs[l], springs[l], &e, nf, twist, dt);
                     let bits = |v: Vec3| v.to_array().map(f64::to_bits);
                     assert_eq!(bits(couple[l]), bits(c), "couple, lane {l}: {:?}", pairs[l]);
                     assert_eq!(bits(spring[l]), bits(s), "spring, lane {l}: {:?}", pairs[l]);

@@ -9,6 +9,7 @@ pub mod lsd;
 pub mod pair_pass;
 pub mod pass;
 pub mod rolling;
+pub mod rolling_lanes;
 pub mod rolling_pass;
 pub mod system;
 pub mod wall_pass;

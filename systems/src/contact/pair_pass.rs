@@ -7,9 +7,10 @@
 //! gives each touching pair its rolling couple, by the same function and with the same
 //! inputs as the rolling pass would (bit for bit), while the pair is in cache.
 
-use super::epsd_lanes::{epsd_pair_lanes, EpsdPairLanes};
+use super::epsd_lanes::epsd_pair_lanes;
 use super::lanes::{lsd_pair_lanes, PairLanes, V3x4, LANES};
 use super::pass::LsdOptions;
+use super::rolling_lanes::RollingPairLanes;
 use super::rolling_pass::{prepare_pair_arrays, touching_pair_couple};
 use crate::material::{PairParams, PairTable};
 use crate::neighbour::list::{PairList, PairResult};
@@ -256,16 +257,12 @@ impl LaneContext<'_> {
             }
             return out;
         };
-        let lanes_in = EpsdPairLanes {
+        let lanes_in = RollingPairLanes {
             d: input.d,
             wi: input.wi,
             wj: input.wj,
             ri: input.ri,
             rj: input.rj,
-            inv_mass: [
-                num4(|l| s.inv_mass[lanes[l].1]),
-                num4(|l| s.inv_mass[js[l]]),
-            ],
             inv_inertia: [
                 num4(|l| s.inv_inertia[lanes[l].1]),
                 num4(|l| s.inv_inertia[js[l]]),
@@ -275,10 +272,14 @@ impl LaneContext<'_> {
             muc_r: num4(|l| params[l].muc_r),
             cohesion: f64x4::ZERO,
             normal_force,
-            spring: vec4(spring),
         };
+        let inv_mass = [
+            num4(|l| s.inv_mass[lanes[l].1]),
+            num4(|l| s.inv_mass[js[l]]),
+        ];
         let out = epsd_pair_lanes(
             &lanes_in,
+            (inv_mass, vec4(spring)),
             &e,
             roll.settings.normal_force,
             roll.settings.include_twist,

@@ -12,14 +12,15 @@
 //!
 //! [`WallHistory::rolling`]: crate::neighbour::walls::WallHistory::rolling
 
-use super::ct_lanes::{ct_pair_lanes, CtPairLanes};
+use super::ct_lanes::ct_pair_lanes;
 use super::epsd::{
     driving_spin, epsd_couple, reduced_rolling_inertia, rolling_damping, rolling_stiffness,
     side_rolling_inertia, EpsdLaw,
 };
-use super::epsd_lanes::{epsd_pair_lanes, EpsdPairLanes};
+use super::epsd_lanes::epsd_pair_lanes;
 use super::lanes::{V3x4, LANES};
 use super::rolling::{reduced_radius, rolling_couple};
+use super::rolling_lanes::RollingPairLanes;
 use crate::material::{PairParams, PairTable};
 use crate::neighbour::list::PairList;
 use crate::neighbour::walls::WallList;
@@ -338,34 +339,24 @@ impl<C: Fn(usize) -> f64 + Sync> PairCoupleLanes<'_, C> {
             let d = v(&|l| s.pos[js[l]] - s.pos[is[l]]);
             let (wi, wj) = (v(&|l| s.omega[is[l]]), v(&|l| s.omega[js[l]]));
             let (ri, rj) = (x(&|l| s.radius[is[l]]), x(&|l| s.radius[js[l]]));
-            let kn = x(&|l| params[l].kn);
-            let mu_r = x(&|l| params[l].mu_r);
-            let muc_r = x(&|l| params[l].muc_r);
-            let cohesion = x(&|l| self.cohesion.map_or(0.0, |c| c[ks[l]]));
-            let normal_force = x(&|l| self.result[ks[l]].normal_force);
-            let inv_inertia = [x(&|l| s.inv_inertia[is[l]]), x(&|l| s.inv_inertia[js[l]])];
+            let pair = RollingPairLanes {
+                d,
+                wi,
+                wj,
+                ri,
+                rj,
+                inv_inertia: [x(&|l| s.inv_inertia[is[l]]), x(&|l| s.inv_inertia[js[l]])],
+                kn: x(&|l| params[l].kn),
+                mu_r: x(&|l| params[l].mu_r),
+                muc_r: x(&|l| params[l].muc_r),
+                cohesion: x(&|l| self.cohesion.map_or(0.0, |c| c[ks[l]])),
+                normal_force: x(&|l| self.result[ks[l]].normal_force),
+            };
+            let (nf, twist) = (self.settings.normal_force, self.settings.include_twist);
             let (couple, spring) = match self.settings.model {
                 RollingModel::ConstantTorque => {
-                    let c = CtPairLanes {
-                        d,
-                        wi,
-                        wj,
-                        ri,
-                        rj,
-                        count: [x(&|l| (self.count)(is[l])), x(&|l| (self.count)(js[l]))],
-                        inv_inertia,
-                        kn,
-                        mu_r,
-                        muc_r,
-                        cohesion,
-                        normal_force,
-                    };
-                    let couple = ct_pair_lanes(
-                        &c,
-                        self.settings.normal_force,
-                        self.settings.include_twist,
-                        self.dt,
-                    );
+                    let count = [x(&|l| (self.count)(is[l])), x(&|l| (self.count)(js[l]))];
+                    let couple = ct_pair_lanes(&pair, count, nf, twist, self.dt);
                     (couple.to_vecs(), None)
                 }
                 RollingModel::Epsd(e) => {
@@ -373,28 +364,9 @@ impl<C: Fn(usize) -> f64 + Sync> PairCoupleLanes<'_, C> {
                     // SAFETY: the caller's contract.
                     let spring =
                         |l: usize| springs.map_or(Vec3::ZERO, |sp| unsafe { *sp.get_mut(ks[l]) });
-                    let c = EpsdPairLanes {
-                        d,
-                        wi,
-                        wj,
-                        ri,
-                        rj,
-                        inv_mass: [x(&|l| s.inv_mass[is[l]]), x(&|l| s.inv_mass[js[l]])],
-                        inv_inertia,
-                        kn,
-                        mu_r,
-                        muc_r,
-                        cohesion,
-                        normal_force,
-                        spring: v(&spring),
-                    };
-                    let out = epsd_pair_lanes(
-                        &c,
-                        &e,
-                        self.settings.normal_force,
-                        self.settings.include_twist,
-                        self.dt,
-                    );
+                    let inv_mass = [x(&|l| s.inv_mass[is[l]]), x(&|l| s.inv_mass[js[l]])];
+                    let out =
+                        epsd_pair_lanes(&pair, (inv_mass, v(&spring)), &e, nf, twist, self.dt);
                     (out.couple.to_vecs(), Some(out.spring.to_vecs()))
                 }
             };
