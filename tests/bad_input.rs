@@ -36,6 +36,27 @@ fn the_good_scenario_checks() {
 }
 
 #[test]
+fn a_sweep_or_study_file_given_to_check_says_which_command_runs_it() {
+    for (file, command) in [
+        ("scenarios/ft4_noise_floor.ron", "powdersim sweep"),
+        ("scenarios/study_collision.ron", "powdersim study"),
+    ] {
+        let p = Path::new(env!("CARGO_MANIFEST_DIR")).join(file);
+        let out = Command::new(env!("CARGO_BIN_EXE_powdersim"))
+            .arg("check")
+            .arg(&p)
+            .output()
+            .unwrap();
+        let msg = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{msg}");
+        assert!(
+            msg.contains(&format!("{command} {}", p.display())) && msg.contains("not a scenario"),
+            "{msg}"
+        );
+    }
+}
+
+#[test]
 fn malformed_ron_names_line_and_column() {
     let (code, msg) = check(&GOOD.replace("count: 1500,", "count: 1500,,"));
     assert_ne!(code, 0);

@@ -84,6 +84,22 @@ pub fn parse(text: &str, path: &Path) -> Result<Scenario, ScenarioError> {
     ron::Options::default()
         .from_str::<Scenario>(text)
         .map_err(|e| {
+            // a sweep or study file given where a scenario is expected
+            let first = text
+                .lines()
+                .map(str::trim_start)
+                .find(|l| !l.is_empty() && !l.starts_with("//"))
+                .unwrap_or("");
+            for (kind, command) in [("Sweep(", "sweep"), ("Study(", "study")] {
+                if first.starts_with(kind) {
+                    return ScenarioError(format!(
+                        "{}: this is a {command} file (it starts with `{kind}`), not a scenario: run it with \
+                         `powdersim {command} {}`",
+                        path.display(),
+                        path.display()
+                    ));
+                }
+            }
             ScenarioError(format!(
                 "{}:{}:{}: {} (see scenarios/README.md for the schema)",
                 path.display(),
