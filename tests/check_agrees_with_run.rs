@@ -50,10 +50,17 @@ fn check_and_run_refuse_an_overfull_fill_alike() {
     let scenario =
         std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/fill_quick.ron");
     let scenario = scenario.to_str().unwrap();
-    let cases = [(
-        "particles.Fill.count=1000000000000",
-        "particles.Fill: the fill region holds at most",
-    )];
+    let cases = [
+        (
+            "particles.Fill.count=1000000000000",
+            "particles.Fill: the fill region holds at most",
+        ),
+        // a mesh wall whose file is missing is found before the run, not when it builds
+        (
+            r#"walls.1.shape={"Mesh":{"file":"no_such_vessel.stl"}}"#,
+            "walls[1] (vessel).shape:",
+        ),
+    ];
     refused_alike(scenario, &cases);
     // and a good scenario passes check
     let (ok, text) = powdersim(&["check", scenario]);

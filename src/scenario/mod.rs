@@ -68,6 +68,13 @@ pub fn load_text(
             problems.push(e);
         }
     }
+    for (i, w) in loaded.scenario.walls.iter().enumerate() {
+        if let WallShape::Mesh { file, scale } = &w.shape {
+            if let Err(e) = powdersim_systems::geometry::read_mesh(loaded.resolve(file), *scale) {
+                problems.push(format!("walls[{i}] ({}).shape: {e}", w.name));
+            }
+        }
+    }
     if !problems.is_empty() {
         return Err(ScenarioError(format!(
             "{}: the scenario has {} problem(s):\n  - {}",
