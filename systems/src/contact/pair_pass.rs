@@ -329,12 +329,12 @@ impl LaneContext<'_> {
 
 /// Four vectors, lane `l` from `f(l)`.
 #[inline(always)]
-fn vec4(f: impl Fn(usize) -> Vec3) -> V3x4 {
+pub(crate) fn vec4(f: impl Fn(usize) -> Vec3) -> V3x4 {
     V3x4::from_vecs(std::array::from_fn(f))
 }
 
 /// Four numbers, lane `l` from `f(l)`.
 #[inline(always)]
-fn num4(f: impl Fn(usize) -> f64) -> f64x4 {
+pub(crate) fn num4(f: impl Fn(usize) -> f64) -> f64x4 {
     f64x4::from_array(std::array::from_fn(f))
 }

@@ -18,7 +18,8 @@ use super::epsd::{
     side_rolling_inertia, EpsdLaw,
 };
 use super::epsd_lanes::epsd_pair_lanes;
-use super::lanes::{V3x4, LANES};
+use super::lanes::LANES;
+use super::pair_pass::{num4, vec4};
 use super::rolling::{reduced_radius, rolling_couple};
 use super::rolling_lanes::RollingPairLanes;
 use crate::material::{PairParams, PairTable};
@@ -29,7 +30,6 @@ use crate::store::{DisjointSlice, ParticleStore};
 use crate::walls::WallStore;
 use crate::Vec3;
 use rayon::prelude::*;
-use wide::f64x4;
 
 /// Rows per parallel task (fixed, so results do not depend on the thread count).
 const ROWS_PER_TASK: usize = 128;
@@ -334,28 +334,29 @@ impl<C: Fn(usize) -> f64 + Sync> PairCoupleLanes<'_, C> {
             let js: [usize; LANES] = std::array::from_fn(|l| self.partner[ks[l]] as usize);
             let params: [&PairParams; LANES] =
                 std::array::from_fn(|l| self.table.get(s.material[is[l]], s.material[js[l]]));
-            let v = |f: &dyn Fn(usize) -> Vec3| V3x4::from_vecs(std::array::from_fn(f));
-            let x = |f: &dyn Fn(usize) -> f64| f64x4::from_array(std::array::from_fn(f));
-            let d = v(&|l| s.pos[js[l]] - s.pos[is[l]]);
-            let (wi, wj) = (v(&|l| s.omega[is[l]]), v(&|l| s.omega[js[l]]));
-            let (ri, rj) = (x(&|l| s.radius[is[l]]), x(&|l| s.radius[js[l]]));
+            let d = vec4(|l| s.pos[js[l]] - s.pos[is[l]]);
+            let (wi, wj) = (vec4(|l| s.omega[is[l]]), vec4(|l| s.omega[js[l]]));
+            let (ri, rj) = (num4(|l| s.radius[is[l]]), num4(|l| s.radius[js[l]]));
             let pair = RollingPairLanes {
                 d,
                 wi,
                 wj,
                 ri,
                 rj,
-                inv_inertia: [x(&|l| s.inv_inertia[is[l]]), x(&|l| s.inv_inertia[js[l]])],
-                kn: x(&|l| params[l].kn),
-                mu_r: x(&|l| params[l].mu_r),
-                muc_r: x(&|l| params[l].muc_r),
-                cohesion: x(&|l| self.cohesion.map_or(0.0, |c| c[ks[l]])),
-                normal_force: x(&|l| self.result[ks[l]].normal_force),
+                inv_inertia: [
+                    num4(|l| s.inv_inertia[is[l]]),
+                    num4(|l| s.inv_inertia[js[l]]),
+                ],
+                kn: num4(|l| params[l].kn),
+                mu_r: num4(|l| params[l].mu_r),
+                muc_r: num4(|l| params[l].muc_r),
+                cohesion: num4(|l| self.cohesion.map_or(0.0, |c| c[ks[l]])),
+                normal_force: num4(|l| self.result[ks[l]].normal_force),
             };
             let (nf, twist) = (self.settings.normal_force, self.settings.include_twist);
             let (couple, spring) = match self.settings.model {
                 RollingModel::ConstantTorque => {
-                    let count = [x(&|l| (self.count)(is[l])), x(&|l| (self.count)(js[l]))];
+                    let count = [num4(|l| (self.count)(is[l])), num4(|l| (self.count)(js[l]))];
                     let couple = ct_pair_lanes(&pair, count, nf, twist, self.dt);
                     (couple.to_vecs(), None)
                 }
@@ -364,9 +365,9 @@ impl<C: Fn(usize) -> f64 + Sync> PairCoupleLanes<'_, C> {
                     // SAFETY: the caller's contract.
                     let spring =
                         |l: usize| springs.map_or(Vec3::ZERO, |sp| unsafe { *sp.get_mut(ks[l]) });
-                    let inv_mass = [x(&|l| s.inv_mass[is[l]]), x(&|l| s.inv_mass[js[l]])];
+                    let inv_mass = [num4(|l| s.inv_mass[is[l]]), num4(|l| s.inv_mass[js[l]])];
                     let out =
-                        epsd_pair_lanes(&pair, (inv_mass, v(&spring)), &e, nf, twist, self.dt);
+                        epsd_pair_lanes(&pair, (inv_mass, vec4(spring)), &e, nf, twist, self.dt);
                     (out.couple.to_vecs(), Some(out.spring.to_vecs()))
                 }
             };
