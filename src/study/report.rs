@@ -17,6 +17,8 @@ pub struct StudyRow {
     pub name: String,
     /// Its overrides as `path=value, ...`.
     pub settings: String,
+    /// Its overrides without `seed`: the rungs whose spread is one noise floor.
+    pub noise_group: String,
     /// A noise-floor rung.
     pub noise: bool,
     /// The reference rung.
@@ -49,6 +51,9 @@ pub struct NoiseFloor {
     pub sd: f64,
     /// Runs it comes from (0: given as values).
     pub runs: usize,
+    /// The settings it was measured at, when the study's noise rungs were run at more
+    /// than one (each gets its own floor); empty otherwise.
+    pub settings: String,
 }
 
 /// The whole table.
@@ -86,6 +91,7 @@ impl NoiseSource {
                         mean: *mean,
                         sd: *sd,
                         runs: 0,
+                        settings: String::new(),
                     })
                     .collect(),
             ),
@@ -133,6 +139,7 @@ pub fn spread(metric: &str, v: &[f64]) -> Option<NoiseFloor> {
         mean,
         sd,
         runs: v.len(),
+        settings: String::new(),
     })
 }
 
@@ -203,6 +210,16 @@ pub fn build(loaded: &LoadedStudy, runs: &[PlannedRun], noise: &NoiseSource) -> 
             StudyRow {
                 name: rung.name.clone(),
                 settings: describe(&run.set),
+                noise_group: describe(&crate::sweep::plan::ParamSet {
+                    index: run.set.index,
+                    params: run
+                        .set
+                        .params
+                        .iter()
+                        .filter(|(k, _)| k != "seed")
+                        .cloned()
+                        .collect(),
+                }),
                 noise: rung.noise,
                 reference: reference_row == Some(k),
                 status: read_state(run).status(),
@@ -222,25 +239,44 @@ pub fn build(loaded: &LoadedStudy, runs: &[PlannedRun], noise: &NoiseSource) -> 
     let noise = match noise {
         NoiseSource::None => Vec::new(),
         NoiseSource::Fixed(v) => v.clone(),
-        NoiseSource::Rungs => s
-            .metrics
-            .iter()
-            .enumerate()
-            .filter_map(|(j, m)| {
-                let v: Vec<f64> = rows
-                    .iter()
-                    .filter(|r| r.noise)
-                    .filter_map(|r| r.metrics[j])
-                    .collect();
-                spread(m, &v)
-            })
-            .collect(),
+        NoiseSource::Rungs => noise_floors(&s.metrics, &rows),
     };
     StudyTable {
         metrics: s.metrics.clone(),
         rows,
         noise,
     }
+}
+
+/// The noise floors of a study's noise rungs: one per setting they were run at (a floor
+/// at one dt says nothing of another), each from the noise rungs of that setting and the
+/// regular rungs of the same settings (the shared fill's seed), `seed` itself aside.
+fn noise_floors(metrics: &[String], rows: &[StudyRow]) -> Vec<NoiseFloor> {
+    let mut groups: Vec<&str> = Vec::new();
+    for r in rows.iter().filter(|r| r.noise) {
+        if !groups.contains(&r.noise_group.as_str()) {
+            groups.push(&r.noise_group);
+        }
+    }
+    let several = groups.len() > 1;
+    groups
+        .iter()
+        .flat_map(|g| {
+            metrics.iter().enumerate().filter_map(move |(j, m)| {
+                let v: Vec<f64> = rows
+                    .iter()
+                    .filter(|r| r.noise_group == *g && !r.reference)
+                    .filter_map(|r| r.metrics[j])
+                    .collect();
+                spread(m, &v).map(|mut n| {
+                    if several {
+                        n.settings = g.to_string();
+                    }
+                    n
+                })
+            })
+        })
+        .collect()
 }
 
 /// A row's (wall time, |main error|) for the plot and the front: None for the reference

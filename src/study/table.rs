@@ -32,8 +32,13 @@ impl StudyTable {
                 } else {
                     f64::NAN
                 };
+                let at = if n.settings.is_empty() {
+                    String::new()
+                } else {
+                    format!(" at {}", n.settings)
+                };
                 format!(
-                    "`{}` run-to-run sd {rel:.2} % ({of}; mean {}, sd {})\n",
+                    "`{}`{at} run-to-run sd {rel:.2} % ({of}; mean {}, sd {})\n",
                     n.metric,
                     fmt_number(n.mean),
                     fmt_number(n.sd)
