@@ -47,6 +47,15 @@ pub fn material_list(s: &Scenario) -> Vec<(String, MaterialProps)> {
 
 /// Builds the app for `loaded`.
 pub fn build(loaded: &LoadedScenario) -> Result<BuiltApp, ScenarioError> {
+    build_with(loaded, crate::testers::of(&loaded.scenario))
+}
+
+/// Builds the app for `loaded` with `tester` (the scenario's own, or one defined outside
+/// the registry, see [`crate::run::run_with_tester`]).
+pub fn build_with(
+    loaded: &LoadedScenario,
+    tester: Option<&dyn crate::testers::Tester>,
+) -> Result<BuiltApp, ScenarioError> {
     let s = &loaded.scenario;
     let restart_file = match &s.particles {
         ParticleSource::Restart(p) => Some(read_restart(&loaded.resolve(p))?),
@@ -137,24 +146,12 @@ pub fn build(loaded: &LoadedScenario) -> Result<BuiltApp, ScenarioError> {
     app.add_plugins(DomainPlugin);
     if s.walls
         .iter()
-        .any(|w| w.motion != powdersim_systems::walls::kinematics::Motion::Fixed)
+        .any(|w| w.motion != crate::scenario::MotionSpec::Fixed)
     {
         app.add_plugins(KinematicsPlugin);
     }
-    if let Some(crate::scenario::TesterSpec::Collision(c)) = &s.tester {
-        app.add_plugins(CollisionProbePlugin { a: c.a, b: c.b });
-    }
-    if let Some(crate::scenario::TesterSpec::Ft4(t)) = &s.tester {
-        if let Some(i) = s.walls.iter().position(|w| w.name == t.blade) {
-            let body = wall_order(s).iter().position(|&k| k == i).unwrap_or(i);
-            app.add_plugins(Ft4TesterPlugin {
-                blade: body as u16,
-                interval: t.sample_interval,
-                programme: crate::ft4_report::blade_programme(&s.walls[i].motion),
-                vessel_area: powdersim_systems::bed::cross_section_area(t.vessel_diameter),
-                floor: crate::ft4_report::FLOOR,
-            });
-        }
+    if let Some(t) = tester {
+        t.build(&mut app, loaded)?;
     }
     app.add_plugins(LogPlugin {
         interval: s.output.log_interval,
@@ -293,7 +290,8 @@ pub fn wall_geometry(
     i: usize,
     w: &WallSpec,
 ) -> Result<WallGeometry, ScenarioError> {
-    use powdersim_systems::geometry::{ft4_blade, ft4_vessel, read_mesh, ContactMesh};
+    use crate::testers::ft4::geometry::{ft4_blade, ft4_vessel};
+    use powdersim_systems::geometry::{read_mesh, ContactMesh};
     if let Some(a) = w.shape.analytic() {
         return Ok(WallGeometry::Analytic(a));
     }
@@ -364,7 +362,8 @@ pub fn spawn_wall(
         },
         physics,
     );
-    let state = powdersim_systems::walls::kinematics::state_at(&w.motion, &initial, t0);
+    let motion = w.motion.to_motion();
+    let state = powdersim_systems::walls::kinematics::state_at(&motion, &initial, t0);
     let velocity = BodyVelocity {
         linear: state.linear_velocity,
         angular: state.angular_velocity,
@@ -381,11 +380,24 @@ pub fn spawn_wall(
         MaterialId(material),
         BodyLoad::default(),
     ));
-    if w.motion != powdersim_systems::walls::kinematics::Motion::Fixed {
-        e.insert(KinematicMotion {
-            motion: w.motion.clone(),
-            initial,
-        });
+    match &motion {
+        powdersim_systems::walls::kinematics::Motion::Fixed => {}
+        powdersim_systems::walls::kinematics::Motion::ForceServo(servo) => {
+            e.insert(powdersim_systems::walls::servo::ServoBody {
+                servo: servo.clone(),
+                initial,
+                state: powdersim_systems::walls::servo::ServoState {
+                    target_force: servo.target_force,
+                    ..Default::default()
+                },
+            });
+        }
+        motion => {
+            e.insert(KinematicMotion {
+                motion: motion.clone(),
+                initial,
+            });
+        }
     }
     Ok(())
 }

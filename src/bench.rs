@@ -2,11 +2,12 @@
 //! r 0.7–0.9 mm in a 25 mm cylinder, dt 2e-6 s), for the stepping alone.
 
 use crate::run::{RunOptions, Simulation};
+use crate::scenario::MotionSpec;
 use crate::scenario::*;
+use crate::testers::ft4::motion::HelixDirection;
 use powdersim_systems::fill::{FillRegion, RadiusDistribution};
 use powdersim_systems::material::MaterialProps;
 use powdersim_systems::neighbour::RebuildRule;
-use powdersim_systems::walls::kinematics::{HelixDirection, Motion};
 use powdersim_systems::Vec3;
 use serde::Serialize;
 use std::path::PathBuf;
@@ -205,7 +206,7 @@ pub fn bench_blade() -> WallSpec {
             translation: Vec3::new(0.0, 0.0, BENCH_BLADE_HEIGHT),
             ..Default::default()
         },
-        motion: Motion::Fixed,
+        motion: MotionSpec::Fixed,
         after_fill: false,
     }
 }
@@ -268,7 +269,7 @@ pub fn bench(opts: &BenchOptions, progress: bool) -> anyhow::Result<BenchResult>
     s.physics.cohesion = opts.cohesion;
     s.physics.spin = !opts.no_spin;
     if let Some(b) = s.walls.iter_mut().find(|w| w.name == "blade") {
-        b.motion = Motion::Ft4Helix {
+        b.motion = MotionSpec::Ft4Helix {
             tip_speed: 0.1,
             helix_angle: 5f64.to_radians(),
             blade_radius: 0.01175,

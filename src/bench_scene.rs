@@ -14,7 +14,7 @@ use crate::run::{RunOptions, Simulation};
 use crate::scenario::*;
 use powdersim_systems::geometry::ContactScratch;
 use powdersim_systems::restart::RestartFile;
-use powdersim_systems::walls::kinematics::{state_at, Motion, RigidPose};
+use powdersim_systems::walls::kinematics::{state_at, RigidPose};
 use powdersim_systems::walls::WallGeometry;
 use powdersim_systems::{Quat, Vec3};
 use serde::Serialize;
@@ -100,7 +100,7 @@ fn blade_index(loaded: &LoadedScenario) -> Result<usize, ScenarioError> {
                 t.blade
             ))
         })?;
-    if !matches!(loaded.scenario.walls[i].motion, Motion::Ft4Helix { .. }) {
+    if !matches!(loaded.scenario.walls[i].motion, MotionSpec::Ft4Helix { .. }) {
         return Err(ScenarioError(format!(
             "{file}: walls[{i}] ({}).motion: bench --scene needs the blade on Ft4Helix(...), the motion it \
              starts at the chosen depth",
@@ -182,7 +182,7 @@ fn start_pose(w: &WallSpec) -> RigidPose {
         w.pose.translation,
         Quat::from_axis_angle(w.pose.axis.normalize_or(Vec3::Z), w.pose.angle),
     );
-    state_at(&w.motion, &initial, 0.0).pose
+    state_at(&w.motion.to_motion(), &initial, 0.0).pose
 }
 
 /// Removes from `file` the particles that `geometry` at `pose` would overlap or enclose
@@ -226,7 +226,7 @@ pub fn bench_scene(opts: &SceneBenchOptions, progress: bool) -> anyhow::Result<B
     let blade_start = surface - opts.depth;
     let s = &mut loaded.scenario;
     let w = &mut s.walls[blade];
-    if let Motion::Ft4Helix {
+    if let MotionSpec::Ft4Helix {
         start_height,
         stop_height,
         direction,
@@ -234,8 +234,8 @@ pub fn bench_scene(opts: &SceneBenchOptions, progress: bool) -> anyhow::Result<B
     } = &mut w.motion
     {
         let below = match direction {
-            powdersim_systems::walls::kinematics::HelixDirection::Down => *stop_height,
-            powdersim_systems::walls::kinematics::HelixDirection::Up => f64::NEG_INFINITY,
+            crate::testers::ft4::motion::HelixDirection::Down => *stop_height,
+            crate::testers::ft4::motion::HelixDirection::Up => f64::NEG_INFINITY,
         };
         if blade_start.is_nan() || blade_start <= below.max(0.0) {
             anyhow::bail!(
@@ -293,7 +293,7 @@ pub fn bench_scene(opts: &SceneBenchOptions, progress: bool) -> anyhow::Result<B
         .map_or(f64::NAN, |p| p.translation.z);
     let ft4_samples = sim
         .world()
-        .get_resource::<powdersim_systems::ft4::sampler::Ft4Sampler>()
+        .get_resource::<crate::testers::ft4::analysis::sampler::Ft4Sampler>()
         .map_or(0, |s| s.samples.len());
     let mut r = m.result(&mut sim, bed.display().to_string());
     r.scene = Some(SceneInfo {

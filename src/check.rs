@@ -84,13 +84,14 @@ fn body_step_displacement(
     w: &crate::scenario::WallSpec,
     dt: f64,
 ) -> Result<Option<f64>, String> {
-    use powdersim_systems::walls::kinematics::{ft4_axial_speed, helix_angular_speed, Motion};
+    use crate::scenario::MotionSpec;
+    use crate::testers::ft4::motion::{ft4_axial_speed, helix_angular_speed};
     use powdersim_systems::Vec3;
     let segments: Vec<(Vec3, Vec3)> = match &w.motion {
-        Motion::Fixed => return Ok(None),
-        Motion::Constant { linear, angular } => vec![(*linear, *angular)],
-        Motion::Phases(p) => p.iter().map(|p| (p.linear, p.angular)).collect(),
-        Motion::Ft4Helix {
+        MotionSpec::Fixed => return Ok(None),
+        MotionSpec::Constant { linear, angular } => vec![(*linear, *angular)],
+        MotionSpec::Phases(p) => p.iter().map(|p| (p.linear, p.angular)).collect(),
+        MotionSpec::Ft4Helix {
             tip_speed,
             helix_angle,
             blade_radius,
@@ -100,7 +101,8 @@ fn body_step_displacement(
             *axis * ft4_axial_speed(*tip_speed, *helix_angle),
             *axis * helix_angular_speed(*tip_speed, *blade_radius),
         )],
-        Motion::Ft4Programme(p) => p.velocities(),
+        MotionSpec::Ft4Programme(p) => p.velocities(),
+        MotionSpec::ForceServo(s) => vec![(s.unit_direction() * s.max_speed, s.angular)],
     };
     let geometry = crate::app::wall_geometry(loaded, i, w).map_err(|e| e.to_string())?;
     let vertices: Vec<Vec3> = match &geometry {
@@ -287,17 +289,8 @@ pub fn check(loaded: &LoadedScenario) -> CheckReport {
             warnings.push(format!("time: {steps:.3e} steps is a very long run"));
         }
     }
-    for w in &s.walls {
-        if let Some(p) = crate::ft4_report::blade_programme(&w.motion) {
-            let end = p.duration();
-            if s.time.duration < end {
-                warnings.push(format!(
-                    "time.duration: the run ends at {} s, before the blade {:?} ends its traverses at {end:.4} s: \
-                     the rest of its programme is not run (set time.duration ≥ {end:.4})",
-                    s.time.duration, w.name
-                ));
-            }
-        }
+    if let Some(t) = crate::testers::of(s) {
+        warnings.extend(t.warnings(s));
     }
     let estimated_memory_bytes = (particles as u64) * 1500 + (16 << 20);
     errors.extend(memory_problem(

@@ -331,38 +331,8 @@ fn real_main(cli: Cli) -> anyhow::Result<ExitCode> {
             if let Some(f) = &s.fill {
                 println!("{}", powdersim::run::fill_line(f));
             }
-            if let Some(f) = &s.ft4 {
-                if let (Some(bfe), Some(thesis)) = (f.bfe_mJ, f.bfe_thesis_formula_mJ) {
-                    println!("FT4: BFE = {bfe:.1} mJ (thesis eq. 3.8 formula: {thesis:.1} mJ), bed {:.2} g, CBD {:.3} g/ml", f.bed_mass_g, f.cbd_g_per_ml);
-                }
-                println!("{}", powdersim::ft4_report::bed_line(f));
-                if let Some(se) = f.se_mJ_per_g {
-                    println!("FT4: SE = {se:.2} mJ/g");
-                }
-                if f.cycles.len() > 1 {
-                    for c in &f.cycles {
-                        println!(
-                            "FT4 cycle {}: {} at {:.0} mm/s, {:.1} mJ",
-                            c.index, c.kind, c.tip_speed, c.energy_mJ
-                        );
-                    }
-                }
-                if let Some(si) = f.stability_index {
-                    println!("FT4: stability index SI = E7/E1 = {si:.3}");
-                }
-                if let Some(fri) = f.flow_rate_index {
-                    println!("FT4: flow rate index FRI = E11/E8 = {fri:.3}");
-                }
-                if let Some(x) = f.bfe_experiment_mJ {
-                    println!("FT4: experiment BFE = {x:.1} mJ (same formula)");
-                }
-                println!(
-                    "FT4 series (force, torque, energy against height): {}",
-                    out.join("ft4.csv").display()
-                );
-                if let Some(dir) = &f.plots {
-                    println!("plots: {dir}");
-                }
+            for line in &s.tester_console {
+                println!("{line}");
             }
             let (vtk, ensight) = s.visual_frames;
             if vtk > 0 {

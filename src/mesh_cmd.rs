@@ -1,10 +1,9 @@
 //! `powdersim mesh`: writes the procedural FT4 blade or vessel as an STL file (in mm) so
 //! it can be viewed, or replaced by a user's CAD file.
 
+use crate::testers::ft4::geometry::{ft4_blade, ft4_vessel, BladeParams, VesselParams};
 use powdersim_systems::geometry::mesh_io::{write_stl_ascii, write_stl_binary};
-use powdersim_systems::geometry::{
-    ft4_blade, ft4_vessel, BladeParams, BoundingBox, TriangleMesh, VesselParams,
-};
+use powdersim_systems::geometry::{BoundingBox, TriangleMesh};
 use std::path::PathBuf;
 
 /// Millimetres per metre: the command line and the STL file are in mm.

@@ -5,9 +5,9 @@
 //! is drawn with the DejaVu Sans embedded in the binary (assets/fonts), so no system
 //! fonts are needed; the SVG keeps every label as text.
 
+use crate::lowess::lowess;
 use plotters::coord::Shift;
 use plotters::prelude::*;
-use powdersim_systems::ft4::lowess::lowess;
 use std::sync::OnceLock;
 
 /// The embedded font (DejaVu Sans, licence in assets/fonts/LICENSE-DejaVu.txt).
@@ -31,8 +31,10 @@ pub struct Series {
     pub color: RGBColor,
     /// Raw samples (x, y).
     pub points: Vec<(f64, f64)>,
-    /// LOWESS curve (x, y), sorted by x.
+    /// LOWESS curve (x, y), sorted by x (or any line through the points).
     pub smooth: Vec<(f64, f64)>,
+    /// The line's name in the legend ("LOWESS").
+    pub line_name: String,
 }
 
 impl Series {
@@ -57,6 +59,7 @@ impl Series {
             color,
             points,
             smooth,
+            line_name: "LOWESS".into(),
         })
     }
 }
@@ -212,7 +215,7 @@ fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &Panel) -> R
         chart
             .draw_series(LineSeries::new(s.smooth.iter().copied(), c.stroke_width(2)))
             .map_err(e)?
-            .label(name("LOWESS"))
+            .label(name(&s.line_name))
             .legend(move |(x, y)| {
                 PathElement::new(vec![(x - 9, y), (x + 9, y)], c.stroke_width(2))
             });

@@ -3,10 +3,11 @@
 //! DIR/restart.json.
 //!
 //! The restart file holds the particles, contacts, walls and clock; what the driver and
-//! the FT4 tester gathered up to that step is in DIR/run_state.json, written before
-//! each restart file: the steps and wall time so far, the FT4 samples and the
-//! blade-arrival and wedging records, the log's cadence and the rows already in
-//! log.csv, the guards' counts, the fill's report and the bed figures the report uses.
+//! the tester gathered up to that step is in DIR/run_state.json, written before each
+//! restart file: the steps and wall time so far, the tester's state
+//! ([`crate::testers::Tester::save_state`]: the FT4's samples, its blade-arrival and
+//! wedging records and the bed it started with), the log's cadence and the rows already
+//! in log.csv, the guards' counts and the fill's report.
 //! It keeps the states of the last two restart writes, so a run killed between writing
 //! the two files still finds the state of the restart file it has. A resumed run's log
 //! rows, FT4 series and final state equal an uninterrupted run's bit for bit
@@ -16,14 +17,8 @@ use crate::guards::GuardResume;
 use crate::io::write_atomic;
 use crate::run::FillReport;
 use crate::scenario::ScenarioError;
+use crate::testers::{Fields, Tester};
 use bevy_ecs::prelude::World;
-use powdersim_systems::bed::BedState;
-use powdersim_systems::ft4::arrival::Arrival;
-use powdersim_systems::ft4::arrival::BladeArrival;
-use powdersim_systems::ft4::energy::Ft4Sample;
-use powdersim_systems::ft4::programme::SegmentLabel;
-use powdersim_systems::ft4::sampler::Ft4Sampler;
-use powdersim_systems::ft4::wedge::BladeWedging;
 use powdersim_systems::resources::SimTime;
 use powdersim_systems::stats::LogSeries;
 use serde::{Deserialize, Serialize};
@@ -56,16 +51,9 @@ pub struct RunState {
     pub log_next: f64,
     /// See [`powdersim_systems::stats::LogSeries::last_row_time`].
     pub log_last_row_time: Option<f64>,
-    /// The FT4 sampler's samples.
-    pub samples: Vec<Ft4Sample>,
-    /// One label per sample.
-    pub labels: Vec<SegmentLabel>,
-    /// Time of the next sample, s.
-    pub sample_next: f64,
-    /// The blade-arrival record: samples seen, the bed before, the arrival.
-    pub arrival: (usize, Option<Arrival>, Option<Arrival>),
-    /// The wedging record.
-    pub wedging: Option<BladeWedging>,
+    /// What the tester gathered ([`Tester::save_state`]), beside the driver's fields.
+    #[serde(flatten)]
+    pub tester: Fields,
 }
 
 /// run_state.json.
@@ -99,51 +87,42 @@ pub struct DriverState {
     pub log_rows: u64,
     /// The fill's report (None when the run did not fill).
     pub fill: Option<FillReport>,
-    /// Bed mass for the FT4 report, kg.
-    pub bed_mass: f64,
-    /// Bed state for the FT4 report (see [`crate::ft4_report::Ft4Bed`]).
-    pub bed_state: Option<BedState>,
     /// The guards' state.
     pub guards: GuardResume,
     /// Earlier resumes.
     pub resumed_from: Vec<ResumedFrom>,
 }
 
-/// The run's state now: the driver's part and the tester's resources in the world.
-pub fn capture(world: &World, d: DriverState) -> RunState {
-    let sampler = world.get_resource::<Ft4Sampler>();
-    let arrival = world.get_resource::<BladeArrival>();
+/// The run's state now: the driver's part, the tester's and the log's.
+pub fn capture(world: &World, tester: Option<&dyn Tester>, d: DriverState) -> RunState {
     let log = world.resource::<LogSeries>();
     RunState {
         sim_step: world.resource::<SimTime>().step,
         driver: d,
         log_next: log.next,
         log_last_row_time: log.last_row_time,
-        samples: sampler.map(|s| s.samples.clone()).unwrap_or_default(),
-        labels: sampler.map(|s| s.labels.clone()).unwrap_or_default(),
-        sample_next: sampler.map_or(0.0, |s| s.next),
-        arrival: arrival.map_or((0, None, None), |a| (a.seen, a.before, a.arrival)),
-        wedging: world.get_resource::<BladeWedging>().copied(),
+        tester: tester.map(|t| t.save_state(world)).unwrap_or_default(),
     }
 }
 
 /// Puts the tester's and the log's saved state back into the world of a resumed run.
-pub fn restore_world(world: &mut World, s: &RunState) {
-    if let Some(mut sampler) = world.get_resource_mut::<Ft4Sampler>() {
-        sampler.samples = s.samples.clone();
-        sampler.labels = s.labels.clone();
-        sampler.next = s.sample_next;
-    }
-    if let Some(mut a) = world.get_resource_mut::<BladeArrival>() {
-        (a.seen, a.before, a.arrival) = s.arrival;
-    }
-    if let (Some(mut w), Some(saved)) = (world.get_resource_mut::<BladeWedging>(), s.wedging) {
-        *w = saved;
+pub fn restore_world(
+    world: &mut World,
+    s: &RunState,
+    tester: Option<&dyn Tester>,
+) -> Result<(), ScenarioError> {
+    if let Some(t) = tester {
+        t.restore_state(world, &s.tester).map_err(|e| {
+            ScenarioError(format!(
+                "{RUN_STATE}: {e} (the file is damaged or from another version: run again from the start)"
+            ))
+        })?;
     }
     let mut log = world.resource_mut::<LogSeries>();
     log.next = s.log_next;
     log.last_row_time = s.log_last_row_time;
     log.rows.clear();
+    Ok(())
 }
 
 /// Adds `state` (keeping the one before it) and writes the file atomically.

@@ -1,15 +1,12 @@
 //! The run driver: fill and settle, split, the main run with a progress bar, log and
 //! timing files, restart files on cadence, at the end and on Ctrl-C, and summary.json.
 
-use crate::ft4_report::FLOOR;
 use crate::io::write_atomic;
 use crate::outputs::RunOutputs;
 use crate::scenario::{LoadedScenario, ParticleSource};
 use bevy_ecs::prelude::*;
 use powdersim_plugins::EnabledPlugins;
-use powdersim_systems::bed::cross_section_area;
 use powdersim_systems::components::Particle;
-use powdersim_systems::ft4::arrival::BladeArrival;
 use powdersim_systems::neighbour::system::ContactLists;
 use powdersim_systems::output::OutputError;
 use powdersim_systems::resources::{Counters, Integrator, PhysicsSettings, Priming, SimTime};
@@ -125,12 +122,13 @@ pub struct Summary {
     pub guards: crate::guards::GuardReport,
     /// The final restart file.
     pub restart: String,
-    /// The FT4 flow energies, when the scenario has the FT4 tester.
+    /// The tester's figures (the FT4's flow energies, the collision probe's restitution),
+    /// at summary.json's top level.
     #[serde(flatten)]
-    pub ft4: Option<crate::ft4_report::Ft4Report>,
-    /// The collision probe's figures, when the scenario has the Collision tester.
-    #[serde(flatten)]
-    pub collision: Option<crate::collision_report::CollisionReport>,
+    pub tester: crate::testers::Fields,
+    /// The lines the CLI prints for the tester; not in summary.json.
+    #[serde(skip)]
+    pub tester_console: Vec<String>,
     /// Where the run was resumed (`run --resume`), in order; absent when it ran through.
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub resumed_from: Vec<crate::resume::ResumedFrom>,
@@ -147,7 +145,29 @@ fn output_failure(e: &OutputError) -> String {
 /// Runs a scenario to the end (or to an interrupt) and writes every output into
 /// `opts.out`. Returns the summary.
 pub fn run(loaded: LoadedScenario, opts: &RunOptions) -> anyhow::Result<Summary> {
-    run_from(loaded, opts, None)
+    run_from(loaded, opts, None, None)
+}
+
+/// [`run`] with a tester that is not in the registry ([`crate::testers`]): a tester
+/// written in a program of one's own, or tried in a test, before it gets its line in
+/// `register_testers!`. It takes the place of the scenario's `tester` section (leave
+/// that out); its [`Tester::validate`](crate::testers::Tester::validate) problems refuse
+/// the run as the scenario's own would.
+pub fn run_with_tester(
+    loaded: LoadedScenario,
+    opts: &RunOptions,
+    tester: &dyn crate::testers::Tester,
+) -> anyhow::Result<Summary> {
+    let problems = tester.validate(&loaded.scenario);
+    if !problems.is_empty() {
+        return Err(crate::scenario::ScenarioError(format!(
+            "{}: {}",
+            loaded.path.display(),
+            problems.join("; ")
+        ))
+        .into());
+    }
+    run_from(loaded, opts, None, Some(tester))
 }
 
 /// Continues the run in `opts.out` from its restart.json and run_state.json
@@ -167,11 +187,14 @@ pub fn resume(mut loaded: LoadedScenario, opts: &RunOptions) -> anyhow::Result<S
         ))
         .into());
     }
+    // absolute: a relative path in particles: Restart(...) is read against the scenario's
+    // folder, and --out is relative to the current one
+    let restart = std::path::absolute(&restart).unwrap_or(restart);
     loaded.scenario.particles = ParticleSource::Restart(restart.display().to_string());
     // the step the run was made with (a CollisionFraction or Stable step worked out
     // from the restart's particles could differ from the one worked out from the fill)
     loaded.scenario.time.dt = crate::scenario::DtSpec::Fixed(file.time.dt);
-    run_from(loaded, opts, Some((states, state, started_with)))
+    run_from(loaded, opts, Some((states, state, started_with)), None)
 }
 
 /// A resumed run's saved state and the scenario it was started with.
@@ -186,6 +209,7 @@ fn run_from(
     loaded: LoadedScenario,
     opts: &RunOptions,
     resumed: Option<Resumed>,
+    custom_tester: Option<&dyn crate::testers::Tester>,
 ) -> anyhow::Result<Summary> {
     std::fs::create_dir_all(&opts.out).map_err(|e| {
         anyhow::anyhow!(
@@ -197,8 +221,9 @@ fn run_from(
         Some((_, _, s)) => s.clone(),
         None => serde_json::to_value(&loaded.scenario)?,
     };
-    let mut sim = Simulation::new(loaded)?;
-    let scenario = sim.loaded.scenario.clone();
+    let scenario = loaded.scenario.clone();
+    let tester = custom_tester.or_else(|| crate::testers::of(&scenario));
+    let mut sim = Simulation::with_tester(loaded, tester)?;
     let dt = sim.built.dt;
     let mut log_file = match &resumed {
         Some((_, s, _)) => LogWriter::resume(&opts.out.join("log.csv"), s.driver.log_rows)?,
@@ -271,33 +296,17 @@ fn run_from(
 
     // Main run.
     let mut particles_initial = sim.particle_count();
-    if let Some(mut s) = sim
-        .world()
-        .get_resource_mut::<powdersim_systems::ft4::sampler::Ft4Sampler>()
-    {
-        s.samples.clear();
-        s.labels.clear();
-        s.next = 0.0;
+    if let Some(t) = tester {
+        t.main_run_starts(&mut sim);
     }
-    if let Some(mut a) = sim.world().get_resource_mut::<BladeArrival>() {
-        a.reset();
-    }
-    let area = match &scenario.tester {
-        Some(crate::scenario::TesterSpec::Ft4(t)) => cross_section_area(t.vessel_diameter),
-        _ => 0.0,
-    };
-    let (mut bed_mass, mut bed_state) = (sim.particle_mass(), sim.bed_state(area, FLOOR));
-    // splits a programme asks for (after conditioning), in time order
-    let mut splits: std::collections::VecDeque<(f64, f64)> = sim
-        .world()
-        .get_resource::<powdersim_systems::ft4::sampler::Ft4Sampler>()
-        .and_then(|s| s.programme.as_ref().map(|p| p.split_events().into()))
+    // splits the tester asks for (an FT4 programme's, after conditioning), in time order
+    let mut splits: std::collections::VecDeque<(f64, f64)> = tester
+        .map(|t| t.splits(sim.world()).into())
         .unwrap_or_default();
     let mut resumed_from = Vec::new();
     if let Some(s) = &resumed {
         particles_initial = s.driver.particles_initial;
-        (bed_mass, bed_state) = (s.driver.bed_mass, s.driver.bed_state);
-        crate::resume::restore_world(sim.world(), s);
+        crate::resume::restore_world(sim.world(), s, tester)?;
         // the splits up to the restart's time were done before it was written
         let t = sim.world().resource::<SimTime>().t;
         splits.retain(|&(at, _)| at > t);
@@ -354,12 +363,12 @@ fn run_from(
         |sim: &mut Simulation,
          log_file: &mut LogWriter,
          guards: &crate::guards::RunGuards,
-         (steps, particle_steps, blade_in_bed_from): (u64, f64, Option<(f64, f64)>),
-         (bed_mass, bed_state): (f64, Option<powdersim_systems::bed::BedState>)|
+         (steps, particle_steps, blade_in_bed_from): (u64, f64, Option<(f64, f64)>)|
          -> anyhow::Result<()> {
             log_file.drain(sim.world())?;
             let state = crate::resume::capture(
                 sim.world(),
+                tester,
                 crate::resume::DriverState {
                     steps,
                     particle_steps,
@@ -369,8 +378,6 @@ fn run_from(
                     t_col,
                     log_rows: log_file.rows,
                     fill: fill.clone(),
-                    bed_mass,
-                    bed_state,
                     guards: guards.resume_state(),
                     resumed_from: resumed_from.clone(),
                 },
@@ -390,7 +397,9 @@ fn run_from(
             {
                 let (_, h) = splits.pop_front().unwrap_or_default();
                 sim.split(h);
-                (bed_mass, bed_state) = (sim.particle_mass(), sim.bed_state(area, FLOOR));
+                if let Some(t) = tester {
+                    t.after_split(&mut sim);
+                }
                 n_now = sim.particle_count();
             }
             if steps.is_multiple_of(256) {
@@ -399,11 +408,10 @@ fn run_from(
                 let t = sim.world().resource::<SimTime>().t;
                 bar.set_message(format!("t = {t:.4} s, {n_now} particles"));
                 log_file.drain(sim.world())?;
-                if blade_in_bed_from.is_none()
-                    && sim
-                        .world()
-                        .get_resource::<BladeArrival>()
-                        .is_some_and(|a| a.arrival.is_some())
+                if tester.is_some_and(|t| t.finished(sim.world())) {
+                    break;
+                }
+                if blade_in_bed_from.is_none() && tester.is_some_and(|t| t.tool_in_bed(sim.world()))
                 {
                     blade_in_bed_from =
                         Some((wall_before + start.elapsed().as_secs_f64(), particle_steps));
@@ -423,7 +431,6 @@ fn run_from(
                     &mut log_file,
                     &guards,
                     (steps, particle_steps, blade_in_bed_from),
-                    (bed_mass, bed_state),
                 )?;
             }
             if let Err(e) = outputs.after_step(sim.world(), steps) {
@@ -453,7 +460,6 @@ fn run_from(
             &mut log_file,
             &guards,
             (steps, particle_steps, blade_in_bed_from),
-            (bed_mass, bed_state),
         );
         if let Err(e) = written {
             if !output_failed {
@@ -472,11 +478,9 @@ fn run_from(
         .map_err(|e| e.context(context(&status)))?;
     write_timings(sim.world(), &opts.out.join("timing.csv"), wall)
         .map_err(|e| e.context(context(&status)))?;
-    let experiment = match &scenario.tester {
-        Some(crate::scenario::TesterSpec::Ft4(t)) => {
-            crate::ft4_experiment::load_experiment_or_warn(&sim.loaded, t)
-        }
-        _ => None,
+    let tester_report = match tester {
+        Some(t) => t.report(&mut sim, &opts.out)?,
+        None => Default::default(),
     };
     let w = sim.world();
     let counters = *w.resource::<Counters>();
@@ -486,42 +490,9 @@ fn run_from(
         .map(|p| p.0.clone())
         .unwrap_or_default();
     let particles_final = w.query::<&Particle>().iter(w).count();
-    let ft4 = match (
-        &scenario.tester,
-        w.get_resource::<powdersim_systems::ft4::sampler::Ft4Sampler>(),
-    ) {
-        (Some(crate::scenario::TesterSpec::Ft4(t)), Some(sampler)) => {
-            let series = crate::ft4_report::Ft4Series {
-                samples: &sampler.samples,
-                labels: &sampler.labels,
-                programme: sampler.programme.as_ref(),
-                bfe_cycle: t.bfe_cycle,
-            };
-            let helix = series
-                .programme
-                .map_or(5f64.to_radians(), |p| p.helix_angle);
-            let arrival = w.get_resource::<BladeArrival>().and_then(|a| a.arrival);
-            let mut report = crate::ft4_report::write_report(
-                series,
-                &crate::ft4_report::Ft4Bed::new(bed_mass, bed_state, arrival),
-                t.vessel_diameter,
-                helix,
-                experiment.as_ref(),
-                &opts.out,
-            )?;
-            if let Some(wedge) = w.get_resource::<powdersim_systems::ft4::wedge::BladeWedging>() {
-                report.wedged_particles_max = wedge.max_wedged;
-                report.wedged_particles_max_time_s =
-                    (wedge.max_wedged > 0).then_some(wedge.time_of_max);
-            }
-            Some(report)
-        }
-        _ => None,
-    };
-    let collision = crate::collision_report::collision_report(sim.world());
     let summary = Summary {
-        ft4,
-        collision,
+        tester: tester_report.fields,
+        tester_console: tester_report.console,
         scenario: scenario.name.clone(),
         status,
         particles_initial,

@@ -36,6 +36,17 @@ impl Simulation {
         })
     }
 
+    /// Builds the app for a scenario with `tester` in place of the scenario's own.
+    pub fn with_tester(
+        loaded: LoadedScenario,
+        tester: Option<&dyn crate::testers::Tester>,
+    ) -> Result<Self, crate::scenario::ScenarioError> {
+        Ok(Simulation {
+            built: crate::app::build_with(&loaded, tester)?,
+            loaded,
+        })
+    }
+
     /// The world.
     pub fn world(&mut self) -> &mut World {
         self.built.app.world_mut()

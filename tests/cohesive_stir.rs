@@ -5,7 +5,7 @@
 
 use powdersim::run::{run, RunOptions};
 use powdersim::scenario::{load, WallShape};
-use powdersim::systems::geometry::VesselParams;
+use powdersim::testers::ft4::geometry::VesselParams;
 
 /// ft4_quick made small and cohesive: 180 particles poured into a meshed FT4 vessel
 /// whose rim is 10 mm above the floor (the cohesive pour settles about 17 mm high;

@@ -3,6 +3,7 @@
 
 use powdersim::run::{run, RunOptions};
 use powdersim::scenario::{load, LoadedScenario};
+use powdersim::testers::ft4::report::Ft4Report;
 
 /// ft4_quick made small: 300 particles, a 12 mm bed, the blade from 15 mm to 7 mm.
 fn small_ft4(mu: f64) -> LoadedScenario {
@@ -49,7 +50,7 @@ fn blade_load_is_zero_above_the_bed_and_positive_in_it_and_rises_with_friction()
     let (s, rows) = run_small(0.75);
     assert_eq!(s.status, "completed");
     assert_eq!(s.particles_lost, 0);
-    let ft4 = s.ft4.clone().expect("FT4 report");
+    let ft4 = Ft4Report::of(&s).expect("FT4 report");
     // the bed: the robust surface lies below the highest top and is the bed height
     println!(
         "bed: surface {:.3} mm, highest top {:.3} mm, packing {:.3}; at the blade's arrival \
@@ -106,7 +107,7 @@ fn blade_load_is_zero_above_the_bed_and_positive_in_it_and_rises_with_friction()
     );
     let bfe_rough = ft4.bfe_mJ.unwrap();
     let (smooth, _) = run_small(0.05);
-    let bfe_smooth = smooth.ft4.unwrap().bfe_mJ.unwrap();
+    let bfe_smooth = Ft4Report::of(&smooth).unwrap().bfe_mJ.unwrap();
     println!("BFE: μ = 0.75 → {bfe_rough:.2} mJ, μ = 0.05 → {bfe_smooth:.2} mJ");
     assert!(
         bfe_rough > 1.5 * bfe_smooth,

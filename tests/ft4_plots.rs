@@ -2,11 +2,11 @@
 //! columns against hand calculations, summary's experiment BFE, and the plot files
 //! (PNG decodes at the right size and is not blank; SVG carries the axis labels).
 
-use powdersim::ft4_experiment::load_experiment;
-use powdersim::ft4_plots::{EXPERIMENT_PLOT, PLOT_NAMES};
-use powdersim::ft4_report::write_report;
 use powdersim::scenario::{load, LoadedScenario, TesterSpec};
-use powdersim_systems::ft4::energy::Ft4Sample;
+use powdersim::testers::ft4::analysis::energy::Ft4Sample;
+use powdersim::testers::ft4::experiment::load_experiment;
+use powdersim::testers::ft4::plots::{EXPERIMENT_PLOT, PLOT_NAMES};
+use powdersim::testers::ft4::report::write_report;
 use powdersim_systems::Vec3 as DVec3;
 
 /// Axial force per depth below the bed, N/m (0.1 N/mm).
@@ -64,13 +64,13 @@ fn report_columns_experiment_bfe_and_plot_files() {
     let dir = tempfile::tempdir().unwrap();
     let samples = series();
     let r = write_report(
-        powdersim::ft4_report::Ft4Series {
+        powdersim::testers::ft4::report::Ft4Series {
             samples: &samples,
             labels: &[],
             programme: None,
             bfe_cycle: None,
         },
-        &powdersim::ft4_report::Ft4Bed {
+        &powdersim::testers::ft4::report::Ft4Bed {
             mass: 0.1,
             surface: BED,
             top_max: BED + 1e-3,

@@ -5,8 +5,9 @@
 
 use powdersim::run::{run, RunOptions};
 use powdersim::scenario::load;
-use powdersim_systems::ft4::programme::{Ft4Programme, Ft4Segment, SegmentKind};
-use powdersim_systems::walls::kinematics::Motion;
+use powdersim::scenario::MotionSpec as Motion;
+use powdersim::testers::ft4::programme::{Ft4Programme, Ft4Segment, SegmentKind};
+use powdersim::testers::ft4::report::Ft4Report;
 
 fn seg(kind: SegmentKind, tip_speed: f64, split_after: Option<f64>) -> Ft4Segment {
     Ft4Segment {
@@ -64,7 +65,7 @@ fn programme_reports_each_cycle_with_its_label_and_the_upward_energy_gives_se() 
         s.particles_initial,
         s.particles_final
     );
-    let ft4 = s.ft4.expect("FT4 report");
+    let ft4 = Ft4Report::of(&s).expect("FT4 report");
     let cycles: Vec<(u32, &str, f64)> = ft4
         .cycles
         .iter()

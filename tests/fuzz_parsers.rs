@@ -205,7 +205,7 @@ proptest! {
         let text = std::fs::read(root().join("scenarios/data/ft4_example_export.csv")).unwrap();
         let text = String::from_utf8_lossy(&mutate(&text, &edits)).into_owned();
         let r = timed("parse_ft4_csv", || {
-            powdersim_systems::ft4::experiment::parse_ft4_csv(&text, "x.csv")
+            powdersim::testers::ft4::analysis::export::parse_ft4_csv(&text, "x.csv")
         });
         if let Err(e) = r {
             prop_assert!(e.file == "x.csv" && e.line <= text.lines().count() + 1, "{e:?}");
@@ -240,7 +240,7 @@ proptest! {
         if let Err(e) = timed("scenario", || load_text(&text, p, &[])) {
             prop_assert!(e.to_string().starts_with("random.ron"), "{e}");
         }
-        let _ = timed("ft4 csv", || powdersim_systems::ft4::experiment::parse_ft4_csv(&text, "random.csv"));
+        let _ = timed("ft4 csv", || powdersim::testers::ft4::analysis::export::parse_ft4_csv(&text, "random.csv"));
         let _ = timed("gfx", || powdersim::gfx_import::import(&text, "Material.in", None));
         let dir = tempfile::tempdir().unwrap();
         let file = write(dir.path(), "random.restart.json", &raw);

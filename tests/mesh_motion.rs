@@ -5,11 +5,11 @@
 mod common;
 use common::*;
 use powdersim::run::{RunOptions, Simulation};
+use powdersim::scenario::MotionSpec as Motion;
 use powdersim::scenario::*;
 use powdersim::systems::components::{Particle, Position};
 use powdersim::systems::fill::{FillRegion, RadiusDistribution};
 use powdersim::systems::resources::Integrator;
-use powdersim::systems::walls::kinematics::Motion;
 use powdersim::systems::Vec3;
 use std::io::Write;
 

@@ -9,11 +9,11 @@
 
 mod common;
 use common::*;
+use powdersim::scenario::MotionSpec as Motion;
 use powdersim::scenario::{DtSpec, PoseSpec, Scenario, WallShape, WallSpec};
 use powdersim::systems::contact::lsd::collision_time;
 use powdersim::systems::neighbour::system::ContactLists;
 use powdersim::systems::resources::Integrator;
-use powdersim::systems::walls::kinematics::Motion;
 use powdersim::systems::walls::{BodyLoad, WallBody};
 use powdersim::systems::Vec3;
 use std::path::PathBuf;
@@ -360,7 +360,7 @@ fn corner_run(walls: Vec<WallSpec>, wall_r: f64, phi: f64, two_entries: bool) ->
 /// an equilibrium: with vertical gravity nothing presses the particle on the wall).
 #[test]
 fn particle_in_the_vessel_corner_is_held_by_two_contacts() {
-    let vp = powdersim::systems::geometry::VesselParams::default();
+    let vp = powdersim::testers::ft4::geometry::VesselParams::default();
     let n = vp.segments as f64;
     // the middle of the first wall facet (vertices at azimuths 2πi/n, radius D/2)
     let phi = std::f64::consts::PI / n;

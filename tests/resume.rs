@@ -178,6 +178,10 @@ fn a_killed_study_continues_its_rung_from_the_restart_file() {
         let mut c = Command::new(EXE);
         c.arg("study").arg(&study).arg("--out").arg(out);
         c.args(["--jobs", "1", "--threads", "1"]);
+        // the killed study's --out is relative to here, as a user's usually is: the
+        // resumed rung must still find its restart file (it once looked for it against
+        // the scenario's folder)
+        c.current_dir(dir.path());
         c.stdout(Stdio::piped()).stderr(Stdio::piped());
         c
     };
@@ -187,7 +191,7 @@ fn a_killed_study_continues_its_rung_from_the_restart_file() {
     let mut resumed = false;
     for attempt in 0..6u64 {
         let _ = std::fs::remove_dir_all(&out);
-        let mut c = study_cmd(&out);
+        let mut c = study_cmd(Path::new("killed"));
         c.process_group(0);
         let mut child = c.spawn().unwrap();
         let t0 = Instant::now();
@@ -212,7 +216,7 @@ fn a_killed_study_continues_its_rung_from_the_restart_file() {
             .args(["-KILL", "--", &format!("-{}", child.id())])
             .status();
         child.wait().unwrap();
-        let out2 = study_cmd(&out).output().unwrap();
+        let out2 = study_cmd(Path::new("killed")).output().unwrap();
         assert!(
             out2.status.success(),
             "{}",

@@ -3,8 +3,8 @@
 //! running them; the Stability and Variable Flow Rate programme has its eleven tests.
 
 use powdersim::scenario::load;
-use powdersim_systems::ft4::programme::SegmentKind;
-use powdersim_systems::walls::kinematics::Motion;
+use powdersim::scenario::MotionSpec as Motion;
+use powdersim::testers::ft4::programme::SegmentKind;
 
 #[test]
 fn every_scenario_passes_check() {

@@ -6,10 +6,10 @@
 mod common;
 use common::*;
 use powdersim::run::Simulation;
+use powdersim::scenario::MotionSpec as Motion;
 use powdersim::scenario::*;
 use powdersim::systems::components::{Particle, Position};
 use powdersim::systems::resources::{Counters, Integrator};
-use powdersim::systems::walls::kinematics::Motion;
 use powdersim::systems::Vec3;
 use std::io::Write;
 

@@ -10,9 +10,9 @@ mod common;
 
 use common::*;
 use powdersim::run::{run, RunOptions};
+use powdersim::scenario::MotionSpec as Motion;
 use powdersim::scenario::*;
 use powdersim::systems::resources::Integrator;
-use powdersim::systems::walls::kinematics::Motion;
 use powdersim::systems::Vec3;
 use std::io::Write;
 use std::path::Path;

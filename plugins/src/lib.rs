@@ -1,5 +1,6 @@
 //! powdersim-plugins: one bevy `Plugin` per feature. A scenario is a list of these; a
-//! feature left out is simply not scheduled.
+//! feature left out is simply not scheduled. Testers' plugins live with their testers
+//! (the powdersim crate's `testers` module).
 //!
 //! | plugin | adds |
 //! |---|---|
@@ -12,21 +13,16 @@
 //! | [`LogPlugin`] | the log series (log.csv) |
 //! | [`RollingResistancePlugin`] | rolling resistance μr (and μr,c while cohesive) |
 //! | [`CohesionPlugin`] | linear cohesion across the cohesive zones |
-//! | [`KinematicsPlugin`] | prescribed motion of wall bodies (FT4 helix, phases, constant) |
-//! | [`Ft4TesterPlugin`] | FT4 blade sampling (height, axial force, torque) for BFE / SE |
-//! | [`CollisionProbePlugin`] | first contact of two particles: restitution, contact time |
+//! | [`KinematicsPlugin`] | prescribed motion of wall bodies (constant, phases, a tester's path), load-controlled bodies |
 
 mod core;
 mod physics;
-mod probe;
 
 pub use core::{CorePlugin, EnabledPlugins};
 pub use physics::{
-    CohesionEnabled, CohesionPlugin, DomainPlugin, Ft4TesterPlugin, GravityPlugin,
-    IntegratorPlugin, KinematicsPlugin, LogPlugin, LsdContactPlugin, RollingResistancePlugin,
-    SpinPlugin,
+    CohesionEnabled, CohesionPlugin, DomainPlugin, GravityPlugin, IntegratorPlugin,
+    KinematicsPlugin, LogPlugin, LsdContactPlugin, RollingResistancePlugin, SpinPlugin,
 };
-pub use probe::CollisionProbePlugin;
 
 /// Records a plugin's name in [`EnabledPlugins`] (called from each plugin's `build`).
 pub fn register_plugin_name(app: &mut bevy_app::App, name: &str) {

@@ -144,63 +144,23 @@ impl Plugin for LogPlugin {
 }
 
 /// Kinematic bodies: moves every body with a `KinematicMotion` (constant velocity,
-/// phases, the FT4 helix) to its pose at the step's force-evaluation time.
+/// phases, a tester's prescribed path) to its pose at the step's force-evaluation time, and every
+/// load-controlled body (`ForceServo`) by its servo.
 #[derive(Clone, Debug, Default)]
 pub struct KinematicsPlugin;
 
 impl Plugin for KinematicsPlugin {
     fn build(&self, app: &mut App) {
         crate::register_plugin_name(app, "kinematics");
+        use powdersim_systems::walls::servo::{drive_servo_bodies, record_servo_loads};
+        use powdersim_systems::walls::stage::move_kinematic_bodies;
         app.add_systems(
             Step,
-            powdersim_systems::walls::stage::move_kinematic_bodies.in_set(StepSet::Kinematics),
-        );
-    }
-}
-
-/// The FT4 rheometer tester: samples the blade's height, force and torque every
-/// `interval` seconds for the flow-energy report, and measures the bed the blade meets.
-#[derive(Clone, Debug)]
-pub struct Ft4TesterPlugin {
-    /// Index of the blade wall body.
-    pub blade: u16,
-    /// Sampling interval, s (thesis: 0.005 s).
-    pub interval: f64,
-    /// The blade's programme, whose segments and cycles label the samples.
-    pub programme: Option<powdersim_systems::ft4::programme::Ft4Programme>,
-    /// Vessel cross-section for the bed's packing when the blade arrives, m².
-    pub vessel_area: f64,
-    /// Height of the vessel floor, m.
-    pub floor: f64,
-}
-
-impl Plugin for Ft4TesterPlugin {
-    fn build(&self, app: &mut App) {
-        use powdersim_systems::ft4::arrival::{record_blade_arrival, BladeArrival};
-        use powdersim_systems::ft4::sampler::{sample_ft4_blade, Ft4Sampler};
-        use powdersim_systems::ft4::wedge::{record_blade_wedging, BladeWedging};
-        crate::register_plugin_name(app, "ft4_tester");
-        app.insert_resource(Ft4Sampler {
-            blade: self.blade,
-            axis: self.programme.as_ref().map_or(Vec3::Z, |p| p.axis),
-            interval: self.interval,
-            next: 0.0,
-            samples: Vec::new(),
-            programme: self.programme.clone(),
-            labels: Vec::new(),
-        });
-        app.insert_resource(BladeWedging::default());
-        app.insert_resource(BladeArrival {
-            area: self.vessel_area,
-            floor: self.floor,
-            ..Default::default()
-        });
-        app.add_systems(
-            Step,
-            (sample_ft4_blade, record_blade_arrival, record_blade_wedging)
+            (move_kinematic_bodies, drive_servo_bodies)
                 .chain()
-                .in_set(StepSet::Statistics),
+                .in_set(StepSet::Kinematics),
         );
+        app.add_systems(Step, record_servo_loads.in_set(StepSet::Statistics));
     }
 }
 

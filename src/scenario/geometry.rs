@@ -9,9 +9,10 @@
 //! a packing of 0.3, looser than any poured powder here, cohesive ones included.
 
 use super::schema::*;
+use crate::scenario::MotionSpec;
+use crate::testers::ft4::motion::HelixDirection;
 use powdersim_systems::fill::FillRegion;
 use powdersim_systems::walls::analytic::AnalyticShape;
-use powdersim_systems::walls::kinematics::{HelixDirection, Motion};
 use powdersim_systems::{Quat, Vec3};
 
 /// Densest random packing of spheres: no poured bed is denser.
@@ -252,9 +253,9 @@ fn floor_height(s: &Scenario) -> Option<f64> {
 
 /// The lowest and highest heights of the tool's programme (the body origin's), with
 /// the name of the field that sets the lowest, and where it starts.
-fn programme_heights(m: &Motion) -> Option<(f64, &'static str, f64, &'static str)> {
+fn programme_heights(m: &MotionSpec) -> Option<(f64, &'static str, f64, &'static str)> {
     match m {
-        Motion::Ft4Helix {
+        MotionSpec::Ft4Helix {
             start_height,
             stop_height,
             ..
@@ -266,7 +267,7 @@ fn programme_heights(m: &Motion) -> Option<(f64, &'static str, f64, &'static str
             };
             Some((low.0, low.1, *start_height, "Ft4Helix.start_height"))
         }
-        Motion::Ft4Programme(p) => Some((
+        MotionSpec::Ft4Programme(p) => Some((
             p.bottom,
             "Ft4Programme.bottom",
             if p.start_at_bottom { p.bottom } else { p.top },
@@ -303,7 +304,7 @@ fn starts_inside_bed(w: &WallSpec, bed_top: f64, count: usize, split: bool) -> O
     let (.., start, field) = programme_heights(&w.motion)?;
     let upward = matches!(
         w.motion,
-        Motion::Ft4Helix {
+        MotionSpec::Ft4Helix {
             direction: HelixDirection::Up,
             ..
         }

@@ -9,7 +9,6 @@ pub use overrides::apply_overrides;
 pub use schema::*;
 
 use powdersim_systems::contact::lsd::collision_time;
-use powdersim_systems::ft4::programme::SegmentKind;
 use powdersim_systems::Vec3;
 use std::path::{Path, PathBuf};
 
@@ -63,10 +62,8 @@ pub fn load_text(
         path: path.to_path_buf(),
     };
     // files the scenario names, read now so a bad one fails before the run
-    if let Some(TesterSpec::Ft4(t)) = &loaded.scenario.tester {
-        if let Err(e) = crate::ft4_experiment::load_experiment(&loaded, t) {
-            problems.push(e);
-        }
+    if let Some(t) = crate::testers::of(&loaded.scenario) {
+        problems.extend(t.validate_files(&loaded));
     }
     for (i, w) in loaded.scenario.walls.iter().enumerate() {
         if let WallShape::Mesh { file, scale } = &w.shape {
@@ -268,52 +265,8 @@ pub fn validate(s: &Scenario) -> Vec<String> {
             ));
         }
     }
-    if let Some(TesterSpec::Ft4(t)) = &s.tester {
-        if !s.walls.iter().any(|w| w.name == t.blade) {
-            let walls: Vec<&str> = s.walls.iter().map(|w| w.name.as_str()).collect();
-            out.push(format!(
-                "tester.Ft4.blade: no wall is called {:?} (walls: {})",
-                t.blade,
-                walls.join(", ")
-            ));
-        }
-        if !(t.sample_interval.is_finite() && t.sample_interval > 0.0) {
-            out.push("tester.Ft4.sample_interval: must be > 0 s (the thesis uses 0.005)".into());
-        }
-        if !(t.vessel_diameter.is_finite() && t.vessel_diameter > 0.0) {
-            out.push("tester.Ft4.vessel_diameter: must be > 0 m".into());
-        }
-        let programme = s
-            .walls
-            .iter()
-            .find(|w| w.name == t.blade)
-            .and_then(|w| crate::ft4_report::blade_programme(&w.motion));
-        if let (Some(k), Some(p)) = (t.bfe_cycle, programme) {
-            let downs: Vec<u32> = p
-                .legs()
-                .iter()
-                .filter(|l| l.label.kind == SegmentKind::TestDown)
-                .map(|l| l.label.cycle)
-                .collect();
-            if !downs.contains(&k) {
-                out.push(format!(
-                    "tester.Ft4.bfe_cycle: cycle {k} has no downward test (the blade's downward tests are cycles {downs:?})"
-                ));
-            }
-        }
-    }
-    if let (Some(TesterSpec::Collision(c)), ParticleSource::List(l)) = (&s.tester, &s.particles) {
-        for (field, id) in [("a", c.a), ("b", c.b)] {
-            if id as usize >= l.len() {
-                out.push(format!(
-                    "tester.Collision.{field}: particle id {id} does not exist (the List has ids 0..{})",
-                    l.len().saturating_sub(1)
-                ));
-            }
-        }
-        if c.a == c.b {
-            out.push("tester.Collision: a and b are the same particle (give two ids)".into());
-        }
+    if let Some(t) = crate::testers::of(s) {
+        out.extend(t.validate(s));
     }
     match &s.particles {
         ParticleSource::Fill(f) => {

@@ -10,6 +10,15 @@ use powdersim_systems::Vec3;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
+use crate::testers::ft4::motion::{Ft4Helix, HelixDirection};
+use crate::testers::ft4::programme::Ft4Programme;
+use powdersim_systems::walls::kinematics::{Motion, Phase, PrescribedMotion};
+use powdersim_systems::walls::servo::ForceServo;
+
+pub use crate::testers::collision::CollisionSpec;
+pub use crate::testers::ft4::Ft4Spec;
+pub use crate::testers::TesterSpec;
+
 /// A whole scenario.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -72,59 +81,104 @@ impl Default for GuardSpec {
     }
 }
 
-/// A powder tester driving the run and reporting its measurements.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub enum TesterSpec {
-    /// The FT4 rheometer: the blade (a wall moving along `Ft4Helix`) is sampled and the
-    /// flow energies (BFE on the way down, SE on the way up) reported.
-    Ft4(Ft4Spec),
-    /// A binary-collision probe: the first contact of particles `a` and `b` (ids), whose
-    /// restitution and contact time summary.json reports beside the analytic values.
-    Collision(CollisionSpec),
+/// A wall's prescribed motion as a scenario writes it: the engine's own motions and the
+/// testers' tool paths (the FT4 blade's helix and programmes, defined in
+/// [`crate::testers::ft4`]), made the engine's [`Motion`] when the wall is built.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub enum MotionSpec {
+    /// The body never moves.
+    #[default]
+    Fixed,
+    /// Constant velocities forever; the rotation is about the body origin, which itself
+    /// moves with `linear`.
+    Constant {
+        /// Velocity of the body origin, m/s.
+        linear: Vec3,
+        /// Angular velocity about the body origin, rad/s.
+        angular: Vec3,
+    },
+    /// Constant-velocity phases run one after another from t = 0; still before t = 0
+    /// and after the last phase.
+    Phases(Vec<Phase>),
+    /// The FT4 blade's helical traverse ([`Ft4Helix`]).
+    Ft4Helix {
+        /// Blade tip speed, m/s (FT4: 0.1).
+        tip_speed: f64,
+        /// Helix angle, rad, in (0, π/2) (FT4: 5°).
+        helix_angle: f64,
+        /// Blade radius, m (FT4: 11.75 mm).
+        blade_radius: f64,
+        /// Down (height decreasing) or Up (increasing).
+        direction: HelixDirection,
+        /// Height of the body origin along `axis` at t ≤ 0, m.
+        start_height: f64,
+        /// Height at which the blade stops, m.
+        stop_height: f64,
+        /// Unit rotation axis, pointing "up" (default +z).
+        #[serde(default = "crate::testers::ft4::motion::default_axis")]
+        axis: Vec3,
+    },
+    /// An FT4 test programme: conditioning, downward and upward tests one after another
+    /// (see [`crate::testers::ft4::programme`]).
+    Ft4Programme(Ft4Programme),
+    /// Load-controlled: the body travels along a direction at the speed a servo on its
+    /// measured load sets (see [`powdersim_systems::walls::servo`]).
+    ForceServo(ForceServo),
 }
 
-/// Collision probe settings.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct CollisionSpec {
-    /// Id of the first particle (a `List` source numbers its particles from 0).
-    #[serde(default)]
-    pub a: u64,
-    /// Id of the second particle.
-    #[serde(default = "one_id")]
-    pub b: u64,
-}
+impl MotionSpec {
+    /// The thesis's FT4 blade motion (tip 100 mm/s, 5°, r = 11.75 mm, axis +z).
+    pub fn ft4_thesis(direction: HelixDirection, start_height: f64, stop_height: f64) -> Self {
+        let h = Ft4Helix::thesis(direction, start_height, stop_height);
+        MotionSpec::Ft4Helix {
+            tip_speed: h.tip_speed,
+            helix_angle: h.helix_angle,
+            blade_radius: h.blade_radius,
+            direction,
+            start_height,
+            stop_height,
+            axis: h.axis,
+        }
+    }
 
-fn one_id() -> u64 {
-    1
-}
+    /// The engine's motion.
+    pub fn to_motion(&self) -> Motion {
+        match self {
+            MotionSpec::Fixed => Motion::Fixed,
+            MotionSpec::Constant { linear, angular } => Motion::Constant {
+                linear: *linear,
+                angular: *angular,
+            },
+            MotionSpec::Phases(p) => Motion::Phases(p.clone()),
+            MotionSpec::Ft4Helix {
+                tip_speed,
+                helix_angle,
+                blade_radius,
+                direction,
+                start_height,
+                stop_height,
+                axis,
+            } => Ft4Helix {
+                tip_speed: *tip_speed,
+                helix_angle: *helix_angle,
+                blade_radius: *blade_radius,
+                direction: *direction,
+                start_height: *start_height,
+                stop_height: *stop_height,
+                axis: *axis,
+            }
+            .motion(),
+            MotionSpec::Ft4Programme(p) => {
+                Motion::Prescribed(PrescribedMotion(std::sync::Arc::new(p.clone())))
+            }
+            MotionSpec::ForceServo(s) => Motion::ForceServo(s.clone()),
+        }
+    }
 
-/// FT4 tester settings.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Ft4Spec {
-    /// Name of the blade wall.
-    pub blade: String,
-    /// Sampling interval, s (thesis: 0.005 s).
-    #[serde(default = "ft4_interval")]
-    pub sample_interval: f64,
-    /// Vessel inner diameter for the conditioned bulk density, m.
-    #[serde(default = "ft4_diameter")]
-    pub vessel_diameter: f64,
-    /// Cycle whose downward test is the BFE (default: the first downward test).
-    #[serde(default)]
-    pub bfe_cycle: Option<u32>,
-    /// FT4 export CSV (height mm, force N, torque mN·m) to compare with, relative to the scenario file.
-    #[serde(default)]
-    pub experiment: Option<String>,
-}
-
-fn ft4_interval() -> f64 {
-    0.005
-}
-
-fn ft4_diameter() -> f64 {
-    0.025
+    /// Checks the motion's numbers; the error says what is wrong.
+    pub fn validate(&self) -> Result<(), String> {
+        self.to_motion().validate()
+    }
 }
 
 /// Explicit values for one material pair.
@@ -250,7 +304,7 @@ pub struct WallSpec {
     /// Prescribed motion of the body (default: fixed). Constant velocities rotate about
     /// the body origin.
     #[serde(default)]
-    pub motion: powdersim_systems::walls::kinematics::Motion,
+    pub motion: MotionSpec,
     /// The body enters only after a fill has settled (a blade lowered onto a poured bed).
     #[serde(default)]
     pub after_fill: bool,
@@ -291,9 +345,9 @@ pub enum WallShape {
         scale: f64,
     },
     /// The generated FT4 vessel (meshed; an analytic `CylinderInside` is cheaper).
-    Ft4Vessel(#[serde(default)] powdersim_systems::geometry::VesselParams),
+    Ft4Vessel(#[serde(default)] crate::testers::ft4::geometry::VesselParams),
     /// The generated FT4 twisted two-bladed impeller with hub and shaft.
-    Ft4Blade(#[serde(default)] powdersim_systems::geometry::BladeParams),
+    Ft4Blade(#[serde(default)] crate::testers::ft4::geometry::BladeParams),
 }
 
 fn unit_scale() -> f64 {

@@ -10,13 +10,11 @@ pub mod components;
 pub mod contact;
 pub mod fill;
 pub mod forces;
-pub mod ft4;
 pub mod geometry;
 pub mod integrate;
 pub mod material;
 pub mod neighbour;
 pub mod output;
-pub mod probe;
 pub mod resources;
 pub mod restart;
 #[cfg(test)]

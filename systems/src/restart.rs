@@ -105,6 +105,10 @@ pub struct RestartFile {
     /// that its lists (and so its sums) are those the writing run would have had.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub neighbour_skin: Option<f64>,
+    /// The state of each load-controlled body (by body index; see
+    /// [`crate::walls::servo`]).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub servo_states: Vec<(u16, crate::walls::servo::ServoState)>,
 }
 
 impl RestartFile {
@@ -187,6 +191,7 @@ impl RestartFile {
 
 /// Captures the world's state into a restart record.
 pub fn capture(world: &mut World, scenario: &str) -> RestartFile {
+    let servo_states = crate::walls::servo::capture_servo_states(world);
     let table = world.resource::<PairTable>().clone();
     let store = world.resource::<ParticleStore>().clone();
     let lists = world.resource::<ContactLists>().clone();
@@ -270,6 +275,7 @@ pub fn capture(world: &mut World, scenario: &str) -> RestartFile {
         wall_contacts,
         wall_poses_at_build: world.resource::<WallStore>().pose_at_build.clone(),
         neighbour_skin: Some(world.resource::<NeighbourSettings>().skin),
+        servo_states,
     }
 }
 
@@ -399,5 +405,6 @@ pub fn restore(world: &mut World, file: &RestartFile, keep_dt: Option<f64>) -> R
     store.sync_spheres();
     world.insert_resource(store);
     world.insert_resource(lists);
+    crate::walls::servo::restore_servo_states(world, &file.servo_states, file.time.t);
     Ok(())
 }

@@ -7,6 +7,7 @@ use crate::Vec3;
 fn file() -> RestartFile {
     RestartFile {
         neighbour_skin: None,
+        servo_states: Vec::new(),
         format: FORMAT.into(),
         version: VERSION,
         scenario: "t".into(),

@@ -6,7 +6,6 @@ use parry3d_f64::shape::{FeatureId, Triangle};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use super::ft4::{ft4_blade, ft4_vessel, BladeParams, VesselParams};
 use super::mesh::TriangleMesh;
 use super::tri_contact::*;
 
@@ -192,49 +191,6 @@ fn many_triangles_meeting_at_a_vertex_give_one_contact() {
             DVec3::new(1e-5, -2e-5, 0.9 * R),
         ] {
             assert_plane_contact(&cm, c, DVec3::ZERO, DVec3::Z, "fan");
-        }
-    }
-    let vessel = ContactMesh::new(&ft4_vessel(&VesselParams::default()).unwrap()).unwrap();
-    assert_plane_contact(
-        &vessel,
-        DVec3::Z * 0.5 * R,
-        DVec3::ZERO,
-        DVec3::Z,
-        "vessel base centre",
-    );
-}
-
-#[test]
-fn vessel_corner_gets_one_contact_per_face() {
-    let p = VesselParams::default();
-    let cm = ContactMesh::new(&ft4_vessel(&p).unwrap()).unwrap();
-    let n = p.segments as f64;
-    let apothem = p.inner_diameter / 2.0 * (std::f64::consts::PI / n).cos();
-    let delta = 0.05 * R;
-    for (angle, what) in [(0.5, "mid-facet"), (1.0, "wall seam"), (17.3, "anywhere")] {
-        let theta = std::f64::consts::TAU * angle / n;
-        let dir = DVec3::new(theta.cos(), theta.sin(), 0.0);
-        let c = dir * (apothem - (R - delta)) + DVec3::Z * (R - delta);
-        let contacts = cm.contacts(c, R, 0.0).unwrap();
-        assert_eq!(contacts.len(), 2, "{what}: {contacts:#?}");
-        let base = contacts
-            .iter()
-            .find(|k| k.normal.z > 0.99)
-            .expect("base contact");
-        let wall = contacts
-            .iter()
-            .find(|k| k.normal.z.abs() < 1e-12)
-            .expect("wall contact");
-        assert!(
-            matches!(base.feature, Feature::Face(_)) && matches!(wall.feature, Feature::Face(_))
-        );
-        assert!((base.overlap - delta).abs() < 1e-12 * delta, "{what}");
-        assert!(
-            wall.normal.dot(dir) < -0.99,
-            "{what}: wall normal must point inwards"
-        );
-        if angle == 0.5 {
-            assert!((wall.overlap - delta).abs() < 1e-12 * delta, "{what}");
         }
     }
 }
@@ -430,11 +386,7 @@ fn closest_point_agrees_with_parry() {
 #[test]
 #[ignore = "timing; run with --ignored --nocapture"]
 fn measure_query_cost() {
-    let cases = [
-        ("floor 20000", floor(100, 0.01)),
-        ("vessel", ft4_vessel(&VesselParams::default()).unwrap()),
-        ("blade", ft4_blade(&BladeParams::default()).unwrap()),
-    ];
+    let cases = [("floor 20000", floor(100, 0.01))];
     let mut rng = ChaCha8Rng::seed_from_u64(5);
     for (name, m) in cases {
         let cm = ContactMesh::new(&m).unwrap();
@@ -473,17 +425,5 @@ fn measure_query_cost() {
             "{name}: {} triangles, {ns:.0} ns/query, {total} contacts",
             cm.num_triangles()
         );
-    }
-}
-
-#[test]
-fn sphere_on_the_blade_top_gets_one_contact() {
-    let p = BladeParams::default();
-    let cm = ContactMesh::new(&ft4_blade(&p).unwrap()).unwrap();
-    // Above the middle of a blade's flat top cap (rotated by twist/2 at the top).
-    let (sin, cos) = (p.twist / 2.0).sin_cos();
-    for (u, w) in [(0.007, 0.0), (0.009, 0.0004), (0.0114, -0.0007)] {
-        let top = DVec3::new(u * cos - w * sin, u * sin + w * cos, p.axial_height);
-        assert_plane_contact(&cm, top + DVec3::Z * 0.6 * R, top, DVec3::Z, "blade top");
     }
 }

@@ -4,6 +4,7 @@
 pub mod analytic;
 pub mod kinematics;
 pub mod query;
+pub mod servo;
 pub mod stage;
 
 use crate::geometry::ContactMesh;

@@ -16,11 +16,11 @@
 
 use std::f64::consts::{FRAC_PI_2, PI, TAU};
 
-use glam::DVec3;
+use powdersim_systems::Vec3 as DVec3;
 use serde::{Deserialize, Serialize};
 
-use super::mesh::TriangleMesh;
-use super::mesh_io::MeshError;
+use powdersim_systems::geometry::MeshError;
+use powdersim_systems::geometry::TriangleMesh;
 
 /// Upper bound on any segment count (keeps a typo from allocating gigabytes).
 const MAX_SEGMENTS: u32 = 100_000;
@@ -462,3 +462,7 @@ mod tests {
         assert!(ft4_vessel(&v).is_err());
     }
 }
+
+#[cfg(test)]
+#[path = "geometry_tests.rs"]
+mod contact_tests;

@@ -21,7 +21,7 @@
 use std::fmt;
 use std::path::Path;
 
-use glam::DVec3;
+use powdersim_systems::Vec3 as DVec3;
 
 use super::energy::{
     cumulative_energy, energy_gradient, helix_rotation_angle, interval_energies_with_angles,
@@ -359,5 +359,5 @@ fn unit_factor(k: usize, unit: Option<&str>) -> Option<f64> {
 }
 
 #[cfg(test)]
-#[path = "experiment_tests.rs"]
+#[path = "export_tests.rs"]
 mod tests;

@@ -3,10 +3,10 @@
 //! normal relative velocity before and after, giving the restitution and the contact
 //! time to compare with the analytic LSD collision (thesis eq. 1.14–1.16).
 
-use crate::components::{Particle, Position, Radius, Velocity};
-use crate::resources::SimTime;
-use crate::Vec3;
 use bevy_ecs::prelude::*;
+use powdersim_systems::components::{Particle, Position, Radius, Velocity};
+use powdersim_systems::resources::SimTime;
+use powdersim_systems::Vec3;
 
 /// What the probe measured (SI).
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -4,31 +4,31 @@
 //! downward test, SE from the first upward one, and SI / FRI where there are enough cycles.
 //! The bed is measured by its robust surface (penetration depths, bed height, CBD), with
 //! its packing and its state when the blade arrived. The plots are drawn by
-//! src/ft4_plots.rs.
+//! [`super::plots`].
 
-use crate::ft4_experiment::Experiment;
+use super::experiment::Experiment;
 use crate::io::write_atomic;
-use powdersim_systems::bed::{cross_section_area, BedState};
-use powdersim_systems::ft4::arrival::Arrival;
-use powdersim_systems::ft4::cycles::{
+use crate::scenario::MotionSpec;
+use crate::testers::ft4::analysis::arrival::Arrival;
+use crate::testers::ft4::analysis::cycles::{
     cycle_energies, flow_rate_index, stability_index, CycleEnergy,
 };
-use powdersim_systems::ft4::energy::{
+use crate::testers::ft4::analysis::energy::{
     cumulative_energy, interval_energies, thesis_interval_energies, traverse_energy, Ft4Sample,
     Traverse,
 };
-use powdersim_systems::ft4::gradient::sample_energy_gradient;
-use powdersim_systems::ft4::means::downward_test_means;
-use powdersim_systems::ft4::programme::{Ft4Programme, SegmentKind, SegmentLabel};
-use powdersim_systems::walls::kinematics::Motion;
-use serde::Serialize;
+use crate::testers::ft4::analysis::gradient::sample_energy_gradient;
+use crate::testers::ft4::analysis::means::downward_test_means;
+use crate::testers::ft4::programme::{Ft4Programme, SegmentKind, SegmentLabel};
+use powdersim_systems::bed::{cross_section_area, BedState};
+use serde::{Deserialize, Serialize};
 use std::path::Path;
 
 /// The blade's programme: a programme motion itself, a single helix as a one-segment
 /// programme, None for any other motion.
-pub fn blade_programme(motion: &Motion) -> Option<Ft4Programme> {
+pub fn blade_programme(motion: &MotionSpec) -> Option<Ft4Programme> {
     match motion {
-        Motion::Ft4Helix {
+        MotionSpec::Ft4Helix {
             tip_speed,
             helix_angle,
             blade_radius,
@@ -44,7 +44,7 @@ pub fn blade_programme(motion: &Motion) -> Option<Ft4Programme> {
             (*start_height, *stop_height),
             *axis,
         )),
-        Motion::Ft4Programme(p) => Some(p.clone()),
+        MotionSpec::Ft4Programme(p) => Some(p.clone()),
         _ => None,
     }
 }
@@ -63,7 +63,7 @@ pub struct Ft4Series<'a> {
 }
 
 /// The energy of one test traverse, for summary.json.
-#[derive(Clone, Debug, Serialize, PartialEq)]
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 #[allow(non_snake_case)]
 pub struct Ft4CycleReport {
     /// Test cycle, 1-based.
@@ -91,7 +91,7 @@ impl From<&CycleEnergy> for Ft4CycleReport {
 }
 
 /// Flow energies and bed figures of an FT4 run.
-#[derive(Clone, Debug, Serialize, PartialEq)]
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 #[allow(non_snake_case)]
 pub struct Ft4Report {
     /// Basic Flowability Energy, physically correct (axial work + torque × angle rotated), mJ.
@@ -153,6 +153,14 @@ pub struct Ft4Report {
     /// Folder of the plots ("DIR/plots/"), if they were written.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub plots: Option<String>,
+}
+
+impl Ft4Report {
+    /// The FT4 report in a run's summary (None when the run had no FT4 tester).
+    pub fn of(summary: &crate::run::Summary) -> Option<Ft4Report> {
+        summary.tester.get("bfe_mJ")?;
+        serde_json::from_value(serde_json::Value::Object(summary.tester.clone())).ok()
+    }
 }
 
 /// Height of the FT4 vessel's floor, m: bed heights, blade heights and the CBD are
@@ -295,7 +303,7 @@ pub fn write_report(
         ));
     }
     write_atomic(&out.join("ft4.csv"), csv.as_bytes())?;
-    report.plots = crate::ft4_plots::write_plots_or_warn(samples, bed.surface, experiment, out);
+    report.plots = super::plots::write_plots_or_warn(samples, bed.surface, experiment, out);
     Ok(report)
 }
 
@@ -320,6 +328,47 @@ pub fn bed_line(r: &Ft4Report) -> String {
         _ => line.push_str("; the blade never touched the bed"),
     }
     line
+}
+
+/// The lines the CLI prints after an FT4 run: BFE, the bed, SE, a programme's cycles,
+/// SI / FRI, the experiment's BFE, where the series and plots are.
+pub fn console_lines(f: &Ft4Report, out: &Path) -> Vec<String> {
+    let mut lines = Vec::new();
+    if let (Some(bfe), Some(thesis)) = (f.bfe_mJ, f.bfe_thesis_formula_mJ) {
+        lines.push(format!(
+            "FT4: BFE = {bfe:.1} mJ (thesis eq. 3.8 formula: {thesis:.1} mJ), bed {:.2} g, CBD {:.3} g/ml",
+            f.bed_mass_g, f.cbd_g_per_ml
+        ));
+    }
+    lines.push(bed_line(f));
+    if let Some(se) = f.se_mJ_per_g {
+        lines.push(format!("FT4: SE = {se:.2} mJ/g"));
+    }
+    if f.cycles.len() > 1 {
+        for c in &f.cycles {
+            lines.push(format!(
+                "FT4 cycle {}: {} at {:.0} mm/s, {:.1} mJ",
+                c.index, c.kind, c.tip_speed, c.energy_mJ
+            ));
+        }
+    }
+    if let Some(si) = f.stability_index {
+        lines.push(format!("FT4: stability index SI = E7/E1 = {si:.3}"));
+    }
+    if let Some(fri) = f.flow_rate_index {
+        lines.push(format!("FT4: flow rate index FRI = E11/E8 = {fri:.3}"));
+    }
+    if let Some(x) = f.bfe_experiment_mJ {
+        lines.push(format!("FT4: experiment BFE = {x:.1} mJ (same formula)"));
+    }
+    lines.push(format!(
+        "FT4 series (force, torque, energy against height): {}",
+        out.join("ft4.csv").display()
+    ));
+    if let Some(dir) = &f.plots {
+        lines.push(format!("plots: {dir}"));
+    }
+    lines
 }
 
 /// Fills BFE (the designated or first downward test), SE (the first upward test over the

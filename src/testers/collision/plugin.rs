@@ -1,8 +1,8 @@
 //! The binary-collision probe tester: records the first contact of two particles.
 
+use super::probe::{sample_collision, CollisionProbe};
 use bevy_app::{App, Plugin};
 use bevy_ecs::prelude::*;
-use powdersim_systems::probe::{sample_collision, CollisionProbe};
 use powdersim_systems::sets::{Step, StepSet};
 
 /// Watches particles `a` and `b` (by id) for their first contact: start and end times and
@@ -17,7 +17,7 @@ pub struct CollisionProbePlugin {
 
 impl Plugin for CollisionProbePlugin {
     fn build(&self, app: &mut App) {
-        crate::register_plugin_name(app, "collision_probe");
+        powdersim_plugins::register_plugin_name(app, "collision_probe");
         app.insert_resource(CollisionProbe::new(self.a, self.b));
         app.add_systems(Step, sample_collision.in_set(StepSet::Statistics));
     }

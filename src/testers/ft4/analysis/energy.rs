@@ -22,7 +22,7 @@
 //! Units at the edges: J/m reported as mJ/mm is the same number; J/kg reported
 //! as mJ/g is the same number; multiply joules by 1000 for mJ.
 
-use glam::DVec3;
+use powdersim_systems::Vec3 as DVec3;
 
 /// One sample of the blade's state and load (SI units).
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]

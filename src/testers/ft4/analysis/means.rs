@@ -2,7 +2,7 @@
 //! speed-against-error study (issue 7): two smoother metrics beside the BFE.
 
 use super::energy::Ft4Sample;
-use super::programme::{SegmentKind, SegmentLabel};
+use crate::testers::ft4::programme::{SegmentKind, SegmentLabel};
 
 /// Mean loads on the blade over a traverse (SI).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -65,7 +65,7 @@ pub fn downward_test_means(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::Vec3;
+    use powdersim_systems::Vec3;
 
     fn s(time: f64, height: f64, axial_force: f64, torque: f64) -> Ft4Sample {
         Ft4Sample {

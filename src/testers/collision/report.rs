@@ -1,11 +1,11 @@
 //! The collision probe's summary.json fields: the measured restitution and contact time
 //! and the analytic ones of the LSD law (thesis eq. 1.14–1.16) for the same pair.
 
+use super::probe::CollisionProbe;
 use bevy_ecs::prelude::*;
 use powdersim_systems::components::{Mass, MaterialId, Particle};
 use powdersim_systems::contact::lsd::collision_time;
 use powdersim_systems::material::PairTable;
-use powdersim_systems::probe::CollisionProbe;
 use serde::Serialize;
 
 /// The probe's figures (SI), flattened into summary.json. The measured fields are None

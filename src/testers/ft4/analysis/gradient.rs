@@ -48,9 +48,9 @@ pub fn sample_energy_gradient(
 
 #[cfg(test)]
 mod tests {
+    use super::super::energy::{energy_gradient, interval_energies};
     use super::*;
-    use crate::ft4::energy::{energy_gradient, interval_energies};
-    use glam::DVec3;
+    use powdersim_systems::Vec3 as DVec3;
 
     /// A sample at time t (s), height h (mm), axial force f (N), torque m (mN·m), ω = 1 rad/s.
     fn s(t: f64, h_mm: f64, f: f64, m_mnm: f64) -> Ft4Sample {

@@ -1,8 +1,9 @@
 //! Checks of the FT4 programme: the legs, their senses and labels, the closed-form
 //! states, the split events and the errors.
 
+use super::super::motion::Ft4Helix;
 use super::*;
-use crate::walls::kinematics::{state_at, Motion};
+use powdersim_systems::walls::kinematics::state_at;
 
 const FIVE_DEG: f64 = 0.08726646259971647;
 
@@ -86,7 +87,7 @@ fn one_test_segment_moves_exactly_like_the_helix_motion() {
             HelixDirection::Down => (0.033, 0.005),
             HelixDirection::Up => (0.005, 0.033),
         };
-        let helix = Motion::Ft4Helix {
+        let helix = Ft4Helix {
             tip_speed: 0.1,
             helix_angle: FIVE_DEG,
             blade_radius: 0.01175,
@@ -94,7 +95,8 @@ fn one_test_segment_moves_exactly_like_the_helix_motion() {
             start_height: heights.0,
             stop_height: heights.1,
             axis: Vec3::Z,
-        };
+        }
+        .motion();
         let p = Ft4Programme::from_helix(0.1, FIVE_DEG, 0.01175, direction, heights, Vec3::Z);
         p.validate().unwrap();
         assert_eq!(p.legs().len(), 1, "no return leg for a single traverse");

@@ -1,13 +1,13 @@
 //! The bed the blade meets: its surface, packing and residual motion
-//! ([`crate::bed::measure`]) at the last FT4 sample before the blade first touches
+//! ([`powdersim_systems::bed::measure`]) at the last FT4 sample before the blade first touches
 //! particles (a non-zero load), so that the particles the blade strikes do not count as
 //! the bed's own motion. The bed is measured at each sample until then.
 
 use super::energy::Ft4Sample;
 use super::sampler::Ft4Sampler;
-use crate::bed::{measure, BedState};
-use crate::components::{Position, Radius, Velocity};
 use bevy_ecs::prelude::*;
+use powdersim_systems::bed::{measure, BedState};
+use powdersim_systems::components::{Position, Radius, Velocity};
 
 /// The bed when the blade arrived.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -92,7 +92,7 @@ pub fn record_blade_arrival(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::Vec3;
+    use powdersim_systems::Vec3;
 
     #[test]
     fn a_sample_touches_when_any_load_is_on_the_blade() {

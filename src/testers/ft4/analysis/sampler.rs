@@ -4,12 +4,12 @@
 //! its kind and the test cycle the blade was in ([`SegmentLabel`]).
 
 use super::energy::Ft4Sample;
-use super::programme::{Ft4Programme, SegmentKind, SegmentLabel};
-use crate::resources::{PhysicsSettings, SimTime};
-use crate::walls::stage::force_time;
-use crate::walls::{BodyLoad, BodyVelocity, Pose, WallBody};
-use crate::Vec3;
+use crate::testers::ft4::programme::{Ft4Programme, SegmentKind, SegmentLabel};
 use bevy_ecs::prelude::*;
+use powdersim_systems::resources::{PhysicsSettings, SimTime};
+use powdersim_systems::walls::stage::force_time;
+use powdersim_systems::walls::{BodyLoad, BodyVelocity, Pose, WallBody};
+use powdersim_systems::Vec3;
 
 /// Which body is the blade, how often it is sampled, and the samples so far.
 #[derive(Resource, Clone, Debug)]

@@ -15,13 +15,12 @@
 //! speed is inserted. Cycle `k` is the k-th test traverse together with the conditioning
 //! and return legs that lead into it. Pure functions, SI units; closed form in time.
 //!
-//! [`Motion::Ft4Helix`]: crate::walls::kinematics::Motion::Ft4Helix
+//! [`Motion::Ft4Helix`]: super::motion::Ft4Helix
 
-use crate::walls::kinematics::{
-    ft4_axial_speed, helix_angular_speed, BodyState, HelixDirection, RigidPose, UNIT_AXIS_TOLERANCE,
-};
-use crate::Vec3;
-use glam::DQuat;
+use super::motion::{ft4_axial_speed, helix_angular_speed, HelixDirection};
+use powdersim_systems::walls::kinematics::{BodyState, RigidPose, UNIT_AXIS_TOLERANCE};
+use powdersim_systems::Quat as DQuat;
+use powdersim_systems::Vec3;
 use serde::{Deserialize, Serialize};
 
 /// What a programme segment (or an inserted leg) does.
@@ -117,7 +116,7 @@ pub struct Leg {
 }
 
 impl Ft4Programme {
-    /// The programme equivalent to a single [`crate::walls::kinematics::Motion::Ft4Helix`].
+    /// The programme equivalent to a single [`super::motion::Ft4Helix`].
     pub fn from_helix(
         tip_speed: f64,
         helix_angle: f64,

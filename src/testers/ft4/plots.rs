@@ -3,13 +3,13 @@
 //! and, when the scenario names an experiment, simulation against experiment. Each
 //! shows the raw samples as points and a LOWESS curve; axes in mm, N, mN·m, mJ.
 
-use crate::ft4_experiment::Experiment;
+use super::experiment::Experiment;
 use crate::io::write_atomic;
 use crate::plot::{render_png, render_svg, Figure, Panel, Series, EXP_COLOR, SIM_COLOR};
-use plotters::chart::SeriesLabelPosition;
-use powdersim_systems::ft4::energy::{
+use crate::testers::ft4::analysis::energy::{
     cumulative_energy, energy_gradient, interval_energies, traverse_energy, Ft4Sample, Traverse,
 };
+use plotters::chart::SeriesLabelPosition;
 use std::path::{Path, PathBuf};
 
 /// Fraction of the samples in each LOWESS fit of a simulated series.

@@ -2,7 +2,7 @@
 //! Rate Index from them. Pure functions, SI units (J).
 
 use super::energy::{Ft4Error, Ft4Sample, IntervalEnergy};
-use super::programme::{Ft4Programme, SegmentKind, SegmentLabel};
+use crate::testers::ft4::programme::{Ft4Programme, SegmentKind, SegmentLabel};
 
 /// The energy of one test traverse.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -105,7 +105,7 @@ pub fn flow_rate_index(cycles: &[CycleEnergy]) -> Option<f64> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::ft4::programme::Ft4Segment;
+    use crate::testers::ft4::programme::Ft4Segment;
 
     fn cycle(n: u32, kind: SegmentKind, energy: f64) -> CycleEnergy {
         CycleEnergy {
@@ -150,7 +150,7 @@ mod tests {
             blade_radius: 0.01175,
             top: 0.02,
             bottom: 0.01,
-            axis: crate::Vec3::Z,
+            axis: powdersim_systems::Vec3::Z,
             start_at_bottom: false,
             segments: [SegmentKind::TestDown, SegmentKind::TestUp]
                 .map(|kind| Ft4Segment {
@@ -175,7 +175,7 @@ mod tests {
                 time: i as f64,
                 height,
                 axial_force: 0.0,
-                force: crate::Vec3::ZERO,
+                force: powdersim_systems::Vec3::ZERO,
                 torque: 0.0,
                 omega: 0.0,
             })

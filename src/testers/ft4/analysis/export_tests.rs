@@ -9,7 +9,7 @@ fn close(a: f64, b: f64, rel: f64) -> bool {
 
 /// The example export shipped in `scenarios/data/`.
 fn example_path() -> std::path::PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenarios/data/ft4_example_export.csv")
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/data/ft4_example_export.csv")
 }
 
 #[test]

@@ -5,9 +5,9 @@
 //! rigid bodies; this says whether it happened and when.
 
 use super::sampler::Ft4Sampler;
-use crate::neighbour::system::ContactLists;
-use crate::neighbour::walls::WallList;
 use bevy_ecs::prelude::*;
+use powdersim_systems::neighbour::system::ContactLists;
+use powdersim_systems::neighbour::walls::WallList;
 
 /// The largest number of particles touching the blade and another body at one sample.
 #[derive(
@@ -61,8 +61,8 @@ pub fn record_blade_wedging(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::neighbour::walls::WallHistory;
-    use crate::Vec3;
+    use powdersim_systems::neighbour::walls::WallHistory;
+    use powdersim_systems::Vec3;
 
     #[test]
     fn only_particles_on_the_blade_and_another_body_count() {

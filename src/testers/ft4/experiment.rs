@@ -2,9 +2,12 @@
 //! `tester.Ft4.experiment` (relative to the scenario file), read and its flow energy
 //! computed with the same functions as the simulation's (SI inside).
 
-use crate::scenario::{Ft4Spec, LoadedScenario};
-use powdersim_systems::ft4::experiment::{read_ft4_csv, ExperimentEnergy, Ft4Export, HelixMotion};
-use powdersim_systems::walls::kinematics::Motion;
+use super::Ft4Spec;
+use crate::scenario::LoadedScenario;
+use crate::scenario::MotionSpec;
+use crate::testers::ft4::analysis::export::{
+    read_ft4_csv, ExperimentEnergy, Ft4Export, HelixMotion,
+};
 use std::path::PathBuf;
 
 /// A measured FT4 series and its flow energy.
@@ -26,7 +29,7 @@ pub fn helix_motion(loaded: &LoadedScenario, spec: &Ft4Spec) -> HelixMotion {
         .iter()
         .find(|w| w.name == spec.blade)
         .and_then(|w| match w.motion {
-            Motion::Ft4Helix {
+            MotionSpec::Ft4Helix {
                 tip_speed,
                 helix_angle,
                 blade_radius,
@@ -88,7 +91,7 @@ fn outside_traverse(loaded: &LoadedScenario, spec: &Ft4Spec, export: &Ft4Export)
         .enumerate()
         .find(|(_, w)| w.name == spec.blade)?;
     let (lo, hi) = match &w.motion {
-        Motion::Ft4Helix {
+        MotionSpec::Ft4Helix {
             start_height,
             stop_height,
             ..
@@ -96,7 +99,7 @@ fn outside_traverse(loaded: &LoadedScenario, spec: &Ft4Spec, export: &Ft4Export)
             start_height.min(*stop_height),
             start_height.max(*stop_height),
         ),
-        Motion::Ft4Programme(p) => (p.bottom, p.top),
+        MotionSpec::Ft4Programme(p) => (p.bottom, p.top),
         _ => return None,
     };
     let loaded_heights = || {
