@@ -141,15 +141,9 @@ impl MotionSpec {
         }
     }
 
-    /// The engine's motion.
-    pub fn to_motion(&self) -> Motion {
+    /// The FT4 helix, if this is one.
+    pub fn ft4_helix(&self) -> Option<Ft4Helix> {
         match self {
-            MotionSpec::Fixed => Motion::Fixed,
-            MotionSpec::Constant { linear, angular } => Motion::Constant {
-                linear: *linear,
-                angular: *angular,
-            },
-            MotionSpec::Phases(p) => Motion::Phases(p.clone()),
             MotionSpec::Ft4Helix {
                 tip_speed,
                 helix_angle,
@@ -158,7 +152,7 @@ impl MotionSpec {
                 start_height,
                 stop_height,
                 axis,
-            } => Ft4Helix {
+            } => Some(Ft4Helix {
                 tip_speed: *tip_speed,
                 helix_angle: *helix_angle,
                 blade_radius: *blade_radius,
@@ -166,8 +160,25 @@ impl MotionSpec {
                 start_height: *start_height,
                 stop_height: *stop_height,
                 axis: *axis,
-            }
-            .motion(),
+            }),
+            _ => None,
+        }
+    }
+
+    /// The engine's motion.
+    pub fn to_motion(&self) -> Motion {
+        if let Some(h) = self.ft4_helix() {
+            return h.motion();
+        }
+        match self {
+            MotionSpec::Fixed => Motion::Fixed,
+            MotionSpec::Constant { linear, angular } => Motion::Constant {
+                linear: *linear,
+                angular: *angular,
+            },
+            MotionSpec::Phases(p) => Motion::Phases(p.clone()),
+            // handled above
+            MotionSpec::Ft4Helix { .. } => Motion::Fixed,
             MotionSpec::Ft4Programme(p) => {
                 Motion::Prescribed(PrescribedMotion(std::sync::Arc::new(p.clone())))
             }

@@ -27,23 +27,17 @@ use std::path::Path;
 /// The blade's programme: a programme motion itself, a single helix as a one-segment
 /// programme, None for any other motion.
 pub fn blade_programme(motion: &MotionSpec) -> Option<Ft4Programme> {
+    if let Some(h) = motion.ft4_helix() {
+        return Some(Ft4Programme::from_helix(
+            h.tip_speed,
+            h.helix_angle,
+            h.blade_radius,
+            h.direction,
+            (h.start_height, h.stop_height),
+            h.axis,
+        ));
+    }
     match motion {
-        MotionSpec::Ft4Helix {
-            tip_speed,
-            helix_angle,
-            blade_radius,
-            direction,
-            start_height,
-            stop_height,
-            axis,
-        } => Some(Ft4Programme::from_helix(
-            *tip_speed,
-            *helix_angle,
-            *blade_radius,
-            *direction,
-            (*start_height, *stop_height),
-            *axis,
-        )),
         MotionSpec::Ft4Programme(p) => Some(p.clone()),
         _ => None,
     }
