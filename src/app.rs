@@ -384,7 +384,7 @@ pub fn spawn_wall(
         powdersim_systems::walls::kinematics::Motion::Fixed => {}
         powdersim_systems::walls::kinematics::Motion::ForceServo(servo) => {
             e.insert(powdersim_systems::walls::servo::ServoBody {
-                servo: servo.clone(),
+                servo: *servo,
                 initial,
                 state: powdersim_systems::walls::servo::ServoState {
                     target_force: servo.target_force,

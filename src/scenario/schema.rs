@@ -182,7 +182,7 @@ impl MotionSpec {
             MotionSpec::Ft4Programme(p) => {
                 Motion::Prescribed(PrescribedMotion(std::sync::Arc::new(p.clone())))
             }
-            MotionSpec::ForceServo(s) => Motion::ForceServo(s.clone()),
+            MotionSpec::ForceServo(s) => Motion::ForceServo(*s),
         }
     }
 

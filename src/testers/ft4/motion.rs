@@ -146,16 +146,8 @@ impl MotionLaw for Ft4Programme {
     }
 }
 
-/// Checks FT4 helix parameters; `heights` is (start, stop) in m. The error says what is wrong.
-pub fn validate_helix(
-    tip_speed: f64,
-    helix_angle: f64,
-    blade_radius: f64,
-    direction: HelixDirection,
-    heights: (f64, f64),
-    axis: Vec3,
-) -> Result<(), String> {
-    let (start, stop) = heights;
+/// Errors unless the tip speed is positive and the helix angle lies in (0, π/2).
+fn check_speed_and_angle(tip_speed: f64, helix_angle: f64) -> Result<(), String> {
     if !(tip_speed.is_finite() && tip_speed > 0.0) {
         return Err(format!(
             "helix tip speed must be finite and > 0 m/s, got {tip_speed}"
@@ -167,6 +159,20 @@ pub fn validate_helix(
             "helix angle must lie strictly between 0 and π/2 rad, got {helix_angle} rad"
         ));
     }
+    Ok(())
+}
+
+/// Checks FT4 helix parameters; `heights` is (start, stop) in m. The error says what is wrong.
+pub fn validate_helix(
+    tip_speed: f64,
+    helix_angle: f64,
+    blade_radius: f64,
+    direction: HelixDirection,
+    heights: (f64, f64),
+    axis: Vec3,
+) -> Result<(), String> {
+    let (start, stop) = heights;
+    check_speed_and_angle(tip_speed, helix_angle)?;
     if !(blade_radius.is_finite() && blade_radius > 0.0) {
         return Err(format!(
             "helix blade radius must be finite and > 0 m, got {blade_radius}"
@@ -228,17 +234,7 @@ pub fn helix_duration(
     start_height: f64,
     stop_height: f64,
 ) -> Result<f64, String> {
-    if !(tip_speed.is_finite() && tip_speed > 0.0) {
-        return Err(format!(
-            "helix tip speed must be finite and > 0 m/s, got {tip_speed}"
-        ));
-    }
-    if !(helix_angle.is_finite() && helix_angle > 0.0 && helix_angle < std::f64::consts::FRAC_PI_2)
-    {
-        return Err(format!(
-            "helix angle must lie strictly between 0 and π/2 rad, got {helix_angle} rad"
-        ));
-    }
+    check_speed_and_angle(tip_speed, helix_angle)?;
     if !(start_height.is_finite() && stop_height.is_finite()) {
         return Err(format!(
             "helix heights must be finite, got {start_height} and {stop_height} m"

@@ -142,20 +142,15 @@ impl CompressionTest {
         if held + 1e-12 < self.hold.min_time {
             return false;
         }
-        let window: Vec<&PistonSample> = self
-            .series
-            .iter()
-            .filter(|p| p.step == self.step && p.time >= time - self.hold.window - 1e-12)
-            .collect();
+        // the series is in step order: this step's samples are its tail
+        let first = self.series.partition_point(|p| p.step < self.step);
+        let of_step = &self.series[first..];
+        let window =
+            &of_step[of_step.partition_point(|p| p.time < time - self.hold.window - 1e-12)..];
         let n = window.len() as f64;
         let mean_stress = window.iter().map(|p| p.stress).sum::<f64>() / n;
         let mean_height = window.iter().map(|p| p.height).sum::<f64>() / n;
-        let heights: Vec<(f64, f64)> = self
-            .series
-            .iter()
-            .filter(|p| p.step == self.step)
-            .map(|p| (p.time, p.height))
-            .collect();
+        let heights: Vec<(f64, f64)> = of_step.iter().map(|p| (p.time, p.height)).collect();
         let target = self.stresses[self.step];
         let still =
             hold_settled(&heights, self.hold.window, self.hold.height_tolerance).unwrap_or(false);

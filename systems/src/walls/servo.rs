@@ -28,7 +28,7 @@ use bevy_ecs::prelude::*;
 use serde::{Deserialize, Serialize};
 
 /// The settings of a load-controlled body (scenario: `motion: ForceServo((...))`).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ForceServo {
     /// Direction of travel while the load is below the target (a piston pressing down:
@@ -183,11 +183,15 @@ pub fn drive_servo_bodies(
             };
             continue;
         }
-        let servo = body.servo.clone();
-        let speed = servo_speed(&servo, &mut body.state, time.dt);
-        body.state.speed = speed;
-        body.state.travel += speed * time.dt;
-        *pose = servo_pose(&body.initial, d, body.state.travel, angular, t);
+        let ServoBody {
+            servo,
+            initial,
+            state,
+        } = &mut *body;
+        let speed = servo_speed(servo, state, time.dt);
+        state.speed = speed;
+        state.travel += speed * time.dt;
+        *pose = servo_pose(initial, d, state.travel, angular, t);
         *v = BodyVelocity {
             linear: d * speed,
             angular,
