@@ -68,6 +68,34 @@ impl RunOutputs {
         Ok(outputs)
     }
 
+    /// [`RunOutputs::start`] for a run continued from its restart after `steps` steps at
+    /// time `t` (s): the series on disk are kept up to that time (a frame due at the
+    /// restart's step is on disk: [`RunOutputs::flush`] runs before every restart file)
+    /// and continued.
+    pub fn resume(
+        world: &mut World,
+        dir: &Path,
+        spec: &OutputSpec,
+        (dt, steps_total): (f64, u64),
+        t: f64,
+    ) -> Result<Self, OutputError> {
+        let vtk_every = steps_between(spec.vtk, dt);
+        let ensight_every = steps_between(spec.ensight, dt);
+        let mut outputs = RunOutputs {
+            writer: None,
+            vtk_every,
+            ensight_every,
+        };
+        let formats = due(0, vtk_every, ensight_every);
+        if formats == Formats::default() {
+            return Ok(outputs);
+        }
+        let ensight_steps = ensight_every.map_or(0, |k| steps_total / k + 1) as usize;
+        let series = SeriesWriter::resume(dir, body_outlines(world), formats, ensight_steps, t)?;
+        outputs.writer = Some(BackgroundWriter::spawn(series)?);
+        Ok(outputs)
+    }
+
     /// Queues a frame if one is due after `steps` steps; returns the writer's error if
     /// an earlier frame could not be written (the run should stop).
     pub fn after_step(&mut self, world: &mut World, steps: u64) -> Result<(), OutputError> {
@@ -79,6 +107,15 @@ impl RunOutputs {
             return Ok(());
         }
         writer.send(capture_frame(world), formats)
+    }
+
+    /// Waits until the frames queued so far are on disk (before a restart file, so that
+    /// a run resumed from it finds every frame up to its step).
+    pub fn flush(&mut self) -> Result<(), OutputError> {
+        match self.writer.as_mut() {
+            Some(w) => w.flush(),
+            None => Ok(()),
+        }
     }
 
     /// Waits for the queued frames; returns (VTK frames, EnSight steps) written, or the

@@ -179,14 +179,8 @@ pub fn resume(mut loaded: LoadedScenario, opts: &RunOptions) -> anyhow::Result<S
     })?;
     let started_with = serde_json::to_value(&loaded.scenario)?;
     let (states, state) = crate::resume::read(&opts.out, &started_with, file.time.step)?;
-    if loaded.scenario.output.vtk.is_some() || loaded.scenario.output.ensight.is_some() {
-        return Err(crate::scenario::ScenarioError(format!(
-            "{}: --resume does not continue VTK or EnSight series yet (output.vtk / output.ensight are set): \
-             run again from the start, or without them",
-            opts.out.display()
-        ))
-        .into());
-    }
+    // the temporary file of an atomic write the kill cut off
+    powdersim_systems::output::remove_temporary_files(&opts.out)?;
     // absolute: a relative path in particles: Restart(...) is read against the scenario's
     // folder, and --out is relative to the current one
     let restart = std::path::absolute(&restart).unwrap_or(restart);
@@ -324,7 +318,23 @@ fn run_from(
     let bar = progress_bar(opts.progress, steps_total, "running");
     let restart_path = opts.out.join("restart.json");
     sim.world().insert_resource(StageTimings::default());
-    let mut outputs = RunOutputs::start(sim.world(), &opts.out, &scenario.output, dt, steps_total)?;
+    let mut outputs = match &resumed {
+        // the VTK and EnSight series continue from the restart's step
+        Some(_) => {
+            let t = sim
+                .world()
+                .resource::<powdersim_systems::resources::SimTime>()
+                .t;
+            RunOutputs::resume(
+                sim.world(),
+                &opts.out,
+                &scenario.output,
+                (dt, steps_total),
+                t,
+            )?
+        }
+        None => RunOutputs::start(sim.world(), &opts.out, &scenario.output, dt, steps_total)?,
+    };
     let start = Instant::now();
     let mut status = "completed".to_string();
     // a visual output that cannot be written stops the run, but the state is sound
@@ -425,17 +435,23 @@ fn run_from(
                 status = "interrupted".into();
                 break;
             }
+            if let Err(e) = outputs.after_step(sim.world(), steps) {
+                (status, output_failed) = (output_failure(&e), true);
+                break;
+            }
             if restart_every.is_some_and(|k| steps.is_multiple_of(k)) {
+                // the frames up to this step are on disk before the restart file that a
+                // resumed run continues them from
+                if let Err(e) = outputs.flush() {
+                    (status, output_failed) = (output_failure(&e), true);
+                    break;
+                }
                 checkpoint(
                     &mut sim,
                     &mut log_file,
                     &guards,
                     (steps, particle_steps, blade_in_bed_from),
                 )?;
-            }
-            if let Err(e) = outputs.after_step(sim.world(), steps) {
-                (status, output_failed) = (output_failure(&e), true);
-                break;
             }
         }
         Ok(())

@@ -1,6 +1,7 @@
 //! `powdersim run … --resume`: a small FT4 run killed with SIGKILL at a random moment
 //! after its first restart file, then continued, ends exactly as the uninterrupted run:
-//! the same final state, log rows, FT4 series and energies bit for bit, every CSV whole,
+//! the same final state, log rows, FT4 series and energies bit for bit, its VTK and
+//! EnSight series continued to the uninterrupted run's files byte for byte, every CSV whole,
 //! and summary.json says where it was resumed. A resume with another scenario is refused
 //! with the field that differs.
 
@@ -15,7 +16,8 @@ const EXE: &str = env!("CARGO_BIN_EXE_powdersim");
 const SETS: &[&str] = &[
     "particles.Fill.count=300",
     "time.duration=0.25",
-    "output.vtk=null",
+    "output.vtk=0.02",
+    "output.ensight=0.02",
     "output.restart_interval=0.02",
     "particles.Fill.settle.max_time=0.1",
     "particles.Fill.settle.min_time=0.02",
@@ -129,6 +131,29 @@ fn a_killed_run_resumed_ends_as_the_uninterrupted_run_bit_for_bit() {
             std::fs::read(killed.join(f)).unwrap(),
             "{f} differs"
         );
+    }
+    // the VTK and EnSight series are continued: every file the uninterrupted run wrote
+    // is there, byte for byte, and nothing else (no temporary file of a cut-off write)
+    for sub in ["vtk", "ensight", "ensight/output"] {
+        let names = |d: &Path| -> Vec<String> {
+            let mut v: Vec<String> = std::fs::read_dir(d.join(sub))
+                .unwrap_or_else(|e| panic!("{}: {e}", d.join(sub).display()))
+                .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+                .collect();
+            v.sort();
+            v
+        };
+        let (a, b) = (names(&straight), names(&killed));
+        assert_eq!(a, b, "{sub}: the files differ");
+        assert!(a.len() >= 2, "{sub}: {a:?}");
+        for f in a {
+            let p = Path::new(sub).join(&f);
+            if straight.join(&p).is_file() {
+                let same = std::fs::read(straight.join(&p)).unwrap()
+                    == std::fs::read(killed.join(&p)).unwrap();
+                assert!(same, "{} differs", p.display());
+            }
+        }
     }
     let (ra, rb) = (
         json(&straight.join("restart.json")),

@@ -5,6 +5,14 @@
 //! next `send` or `finish` returns it.
 
 use std::sync::mpsc::{sync_channel, SyncSender};
+
+/// What the run sends the writer thread.
+enum Message {
+    /// A frame to write to these formats.
+    Frame(OwnedFrame, Formats),
+    /// Answer on this channel once every frame before it is written.
+    Flush(SyncSender<()>),
+}
 use std::thread::JoinHandle;
 
 use super::capture::OwnedFrame;
@@ -18,7 +26,7 @@ pub const QUEUE: usize = 2;
 #[derive(Debug)]
 pub struct BackgroundWriter {
     /// Frames to the thread (dropped to ask it to finish).
-    tx: Option<SyncSender<(OwnedFrame, Formats)>>,
+    tx: Option<SyncSender<Message>>,
     /// The thread; it returns (VTK frames, EnSight steps) or its first error.
     handle: Option<JoinHandle<Result<(usize, usize), OutputError>>>,
 }
@@ -26,12 +34,17 @@ pub struct BackgroundWriter {
 impl BackgroundWriter {
     /// Starts a thread that writes every frame it receives with `writer`.
     pub fn spawn(mut writer: SeriesWriter) -> Result<Self, OutputError> {
-        let (tx, rx) = sync_channel::<(OwnedFrame, Formats)>(QUEUE);
+        let (tx, rx) = sync_channel::<Message>(QUEUE);
         let handle = std::thread::Builder::new()
             .name("powdersim-output".into())
             .spawn(move || {
-                for (frame, formats) in rx {
-                    writer.write(&frame, formats)?;
+                for message in rx {
+                    match message {
+                        Message::Frame(frame, formats) => writer.write(&frame, formats)?,
+                        Message::Flush(ack) => {
+                            let _ = ack.send(());
+                        }
+                    }
                 }
                 Ok(writer.counts())
             })
@@ -50,7 +63,7 @@ impl BackgroundWriter {
         let sent = self
             .tx
             .as_ref()
-            .is_some_and(|tx| tx.send((frame, formats)).is_ok());
+            .is_some_and(|tx| tx.send(Message::Frame(frame, formats)).is_ok());
         if sent {
             Ok(())
         } else {
@@ -60,6 +73,24 @@ impl BackgroundWriter {
                 "it has already finished",
             ))
         }
+    }
+
+    /// Waits until every frame queued so far is written (the thread goes on); returns
+    /// the writer's error if it has stopped on one.
+    pub fn flush(&mut self) -> Result<(), OutputError> {
+        let (ack, done) = sync_channel(1);
+        let sent = self
+            .tx
+            .as_ref()
+            .is_some_and(|tx| tx.send(Message::Flush(ack)).is_ok());
+        if sent && done.recv().is_ok() {
+            return Ok(());
+        }
+        self.finish().map(|_| ())?;
+        Err(OutputError::invalid(
+            "the output writer thread",
+            "it has already finished",
+        ))
     }
 
     /// Waits until every queued frame is written; returns (VTK frames, EnSight steps)

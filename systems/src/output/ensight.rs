@@ -237,6 +237,46 @@ impl EnsightSeries {
         })
     }
 
+    /// The series of `dir/case_name` as a run killed part-way left it, continued with
+    /// `digits`-digit step numbers: the steps with a time up to `before` (s), the restart's, are kept
+    /// and the case file rewritten with them; later ones are written again. A missing
+    /// case file is an empty series.
+    pub fn continue_up_to(
+        dir: impl Into<PathBuf>,
+        case_name: &str,
+        digits: usize,
+        before: f64,
+    ) -> Result<Self, OutputError> {
+        let mut series = EnsightSeries::new(dir, case_name)?.with_padding(digits)?;
+        let path = series.case_path();
+        let text = match fs::read_to_string(&path) {
+            Ok(t) => t,
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(series),
+            Err(e) => return Err(OutputError::io(&path, e)),
+        };
+        let mut times = Vec::new();
+        let mut lines = text
+            .lines()
+            .enumerate()
+            .skip_while(|(_, l)| l.trim() != "time values:");
+        lines.next();
+        for (i, line) in lines {
+            let t: f64 = line.trim().parse().map_err(|_| {
+                OutputError::invalid(
+                    format!("'{}' line {}", path.display(), i + 1),
+                    format!("'{line}' is not a time value: the series cannot be continued; run again from the start"),
+                )
+            })?;
+            if t <= before {
+                times.push(t);
+            }
+        }
+        let case = case_text(&series.data_dir, series.padding, START_NUMBER, &times);
+        write_atomic(&path, case.as_bytes())?;
+        series.times = times;
+        Ok(series)
+    }
+
     /// Uses `digits` digits (1..=9) in step file numbers instead of four.
     pub fn with_padding(mut self, digits: usize) -> Result<Self, OutputError> {
         if !(1..=9).contains(&digits) || !self.times.is_empty() {

@@ -305,3 +305,18 @@ fn series_refuses_step_numbers_that_overflow_the_wildcards() {
         .contains("with_padding"));
     assert!(EnsightSeries::new(dir.path(), "bad name.case").is_err());
 }
+
+#[test]
+fn an_ensight_case_is_continued_up_to_the_restart_time() {
+    let dir = tempfile::tempdir().unwrap();
+    let case = case_text("output", 5, 1, &[0.0, 0.02, 0.04]);
+    std::fs::write(dir.path().join("ensight.case"), case).unwrap();
+    let e = EnsightSeries::continue_up_to(dir.path(), "ensight.case", 5, 0.02).unwrap();
+    assert_eq!(e.times(), &[0.0, 0.02]);
+    let text = std::fs::read_to_string(dir.path().join("ensight.case")).unwrap();
+    assert_eq!(text, case_text("output", 5, 1, &[0.0, 0.02]));
+    // the next step is numbered after the kept ones
+    assert!(e
+        .step_path("particle", 3, "pos")
+        .ends_with("output/particle_00003.pos"));
+}

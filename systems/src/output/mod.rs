@@ -23,5 +23,5 @@ pub use ensight::EnsightSeries;
 pub use error::OutputError;
 pub use frame::{MeshFrame, ParticleFrame};
 pub use pvd::{PvdEntry, PvdSeries};
-pub use series::{Formats, SeriesWriter};
+pub use series::{remove_temporary_files, Formats, SeriesWriter};
 pub use vtk::{write_mesh_vtp, write_particles_vtp, VtkEncoding};

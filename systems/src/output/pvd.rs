@@ -36,6 +36,47 @@ impl PvdSeries {
         }
     }
 
+    /// The series at `path` as a run killed part-way left it, continued: the entries
+    /// already written with a time up to `before` (s), the restart's, are kept and the file rewritten
+    /// with them; later ones (written after the restart a run continues from) are
+    /// dropped, to be written again. A missing file is an empty series.
+    pub fn continue_up_to(path: impl Into<PathBuf>, before: f64) -> Result<Self, OutputError> {
+        let path = path.into();
+        let text = match std::fs::read_to_string(&path) {
+            Ok(t) => t,
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(PvdSeries::new(path)),
+            Err(e) => return Err(OutputError::io(&path, e)),
+        };
+        let mut entries = Vec::new();
+        for (i, line) in text.lines().enumerate() {
+            if !line.trim_start().starts_with("<DataSet") {
+                continue;
+            }
+            let bad = |what: &str| {
+                OutputError::invalid(
+                    format!("'{}' line {}", path.display(), i + 1),
+                    format!("{what}: the series cannot be continued; run again from the start"),
+                )
+            };
+            let time: f64 = attribute(line, "timestep")
+                .and_then(|t| t.parse().ok())
+                .ok_or_else(|| bad("no readable timestep"))?;
+            let part: u32 = attribute(line, "part")
+                .and_then(|t| t.parse().ok())
+                .ok_or_else(|| bad("no readable part"))?;
+            let file = attribute(line, "file").ok_or_else(|| bad("no file"))?;
+            if time <= before {
+                entries.push(PvdEntry {
+                    time,
+                    part,
+                    file: xml_unescape(file),
+                });
+            }
+        }
+        write_atomic(&path, pvd_text(&entries).as_bytes())?;
+        Ok(PvdSeries { path, entries })
+    }
+
     /// The `.pvd` file's path.
     pub fn path(&self) -> &Path {
         &self.path
@@ -106,6 +147,23 @@ pub fn pvd_text(entries: &[PvdEntry]) -> String {
     }
     s.push_str("  </Collection>\n</VTKFile>\n");
     s
+}
+
+/// The value of attribute `name` in one XML element's line (`name="value"`).
+fn attribute<'a>(line: &'a str, name: &str) -> Option<&'a str> {
+    let key = format!(" {name}=\"");
+    let start = line.find(&key)? + key.len();
+    let len = line[start..].find('"')?;
+    Some(&line[start..start + len])
+}
+
+/// Undoes [`xml_escape`].
+fn xml_unescape(s: &str) -> String {
+    s.replace("&lt;", "<")
+        .replace("&gt;", ">")
+        .replace("&quot;", "\"")
+        .replace("&apos;", "'")
+        .replace("&amp;", "&")
 }
 
 /// Escapes the five XML special characters for use inside an attribute value.

@@ -130,6 +130,42 @@ impl SeriesWriter {
         })
     }
 
+    /// The series of `dir` as a run killed part-way left them, continued from a restart
+    /// at time `before` (s): the frames written up to it are kept and listed, later
+    /// ones are written again (with the same numbers, so an uninterrupted run's files
+    /// result), and the temporary files of writes the kill cut off are removed.
+    pub fn resume(
+        dir: &Path,
+        outlines: Vec<BodyOutline>,
+        enabled: Formats,
+        ensight_steps: usize,
+        before: f64,
+    ) -> Result<Self, OutputError> {
+        let mut w = SeriesWriter::new(dir, outlines, enabled, ensight_steps)?;
+        if let Some(p) = w.particles.as_mut() {
+            *p = PvdSeries::continue_up_to(p.path().to_path_buf(), before)?;
+            w.vtk_frames = p.entries().len();
+            remove_temporary_files(&w.vtk_dir)?;
+        }
+        for b in &mut w.bodies {
+            b.pvd = PvdSeries::continue_up_to(b.pvd.path().to_path_buf(), before)?;
+        }
+        if w.ensight.is_some() {
+            let d = dir.join("ensight");
+            let e = EnsightSeries::continue_up_to(
+                &d,
+                "ensight.case",
+                ensight_digits(ensight_steps),
+                before,
+            )?;
+            w.ensight_steps = e.times().len();
+            w.ensight = Some(e);
+            remove_temporary_files(&d)?;
+            remove_temporary_files(&d.join("output"))?;
+        }
+        Ok(w)
+    }
+
     /// Writes `frame` to the formats in `to` (those not enabled at creation are ignored).
     pub fn write(&mut self, frame: &OwnedFrame, to: Formats) -> Result<(), OutputError> {
         let posed = frame.posed_bodies(&self.outlines);
@@ -170,6 +206,23 @@ impl SeriesWriter {
     pub fn counts(&self) -> (usize, usize) {
         (self.vtk_frames, self.ensight_steps)
     }
+}
+
+/// Removes the temporary files of atomic writes (`.NAME.tmp.PID.N`) in `dir`: a killed
+/// run leaves the one it was writing.
+pub fn remove_temporary_files(dir: &Path) -> Result<(), OutputError> {
+    let entries = match fs::read_dir(dir) {
+        Ok(e) => e,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(()),
+        Err(e) => return Err(OutputError::io(dir, e)),
+    };
+    for entry in entries.flatten() {
+        let name = entry.file_name().to_string_lossy().into_owned();
+        if name.starts_with('.') && name.contains(".tmp.") {
+            fs::remove_file(entry.path()).map_err(|e| OutputError::io(&entry.path(), e))?;
+        }
+    }
+    Ok(())
 }
 
 #[cfg(test)]

@@ -298,3 +298,38 @@ fn pvd_rejects_bad_entries_and_escapes_names() {
         "{text}"
     );
 }
+
+#[test]
+fn a_pvd_series_is_continued_up_to_the_restart_time() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("s.pvd");
+    let mut pvd = PvdSeries::new(&path);
+    for (k, t) in [0.0, 0.02, 0.04, 0.06].iter().enumerate() {
+        pvd.add_part(*t, k as u32 % 2, &format!("a&b_{k}.vtp"))
+            .unwrap();
+    }
+    // continued from a restart at 0.04 s: the entries up to it, names and parts as written
+    let kept = PvdSeries::continue_up_to(&path, 0.04).unwrap();
+    assert_eq!(kept.entries(), &pvd.entries()[..3]);
+    assert_eq!(
+        std::fs::read_to_string(&path)
+            .unwrap()
+            .matches("<DataSet ")
+            .count(),
+        3
+    );
+    // a missing file is an empty series; a broken one an error naming its line
+    assert!(PvdSeries::continue_up_to(dir.path().join("none.pvd"), 1.0)
+        .unwrap()
+        .entries()
+        .is_empty());
+    std::fs::write(
+        &path,
+        "<Collection>\n<DataSet timestep=\"x\" part=\"0\" file=\"a\"/>\n",
+    )
+    .unwrap();
+    let e = PvdSeries::continue_up_to(&path, 1.0)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("line 2") && e.contains("timestep"), "{e}");
+}
