@@ -94,12 +94,16 @@ fn as_sweep(
 /// (key Some(seed)), each its restart file.
 pub type Fills = std::collections::BTreeMap<Option<u64>, PathBuf>;
 
-/// The fills the rungs need (None: the shared fill; Some(seed): a seeded one).
-fn needed_fills(loaded: &spec::LoadedStudy) -> Vec<Option<u64>> {
+/// The fills the rungs need (None: the shared fill; Some(seed): a seeded one); with a
+/// shard, only those its own rungs start from (a shard running one rung on the shared
+/// fill does not pour the seeded fills of the others' rungs first).
+fn needed_fills(loaded: &spec::LoadedStudy, shard: Option<Shard>) -> Vec<Option<u64>> {
     let mut keys: Vec<Option<u64>> = loaded
         .rungs
         .iter()
-        .filter_map(|r| {
+        .enumerate()
+        .filter(|(i, _)| shard.is_none_or(|s| s.takes(*i)))
+        .filter_map(|(_, r)| {
             if r.shared_fill {
                 Some(None)
             } else {
@@ -245,7 +249,8 @@ pub fn run(opts: &StudyOptions) -> anyhow::Result<StudyReport> {
         interrupt: opts.interrupt.clone(),
     };
     let mut outcome = runner::Outcome::default();
-    let needed = needed_fills(&loaded);
+    // collecting reads every rung's fill; running, only this shard's
+    let needed = needed_fills(&loaded, opts.shard.filter(|_| !opts.collect));
     if !needed.is_empty() {
         let mut fills = Fills::new();
         for seed in needed {
