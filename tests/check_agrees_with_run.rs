@@ -105,6 +105,26 @@ fn check_and_run_refuse_geometry_that_cannot_work_alike() {
             "particles.Fill.split_height=0.09",
             "particles.Fill.split_height: 90.00 mm lies above the bed",
         ),
+        // a generated blade whose parameters make no blade
+        (
+            r#"walls.2.shape={"Ft4Blade":{"hub_radius":0.02}}"#,
+            "walls[2] (blade).shape: invalid parameter hub_radius = 0.02",
+        ),
+        // a wall of a material the scenario does not define
+        (
+            r#"walls.0.material="steel""#,
+            r#"walls[0] (floor).material: unknown material "steel""#,
+        ),
+        // a tester naming a wall that is not there
+        (
+            r#"tester.Ft4.blade="paddle""#,
+            r#"tester.Ft4.blade: no wall is called "paddle""#,
+        ),
+        // particles from a restart file that does not exist
+        (
+            r#"particles={"Restart":"no_such_restart.json"}"#,
+            "no_such_restart.json: cannot read the restart file",
+        ),
     ];
     refused_alike(scenario, &cases);
     // the bounds are not too tight: the shipped scenario passes, and so does a blade
