@@ -311,6 +311,8 @@ pub fn wall_geometry(
         WallShape::Ft4Blade(p) => {
             ft4_blade(p).map_err(|e| ScenarioError(format!("{field}: {e}")))?
         }
+        WallShape::Ft4ShearHead(p) => crate::testers::ft4_shear_cell::geometry::ft4_shear_head(p)
+            .map_err(|e| ScenarioError(format!("{field}: {e}")))?,
         // analytic shapes returned above
         WallShape::Plane { .. } | WallShape::CylinderInside { .. } => {
             return Err(ScenarioError(format!("{field}: not a mesh shape")))
@@ -386,10 +388,7 @@ pub fn spawn_wall(
             e.insert(powdersim_systems::walls::servo::ServoBody {
                 servo: *servo,
                 initial,
-                state: powdersim_systems::walls::servo::ServoState {
-                    target_force: servo.target_force,
-                    ..Default::default()
-                },
+                state: powdersim_systems::walls::servo::ServoState::new(servo),
             });
         }
         motion => {

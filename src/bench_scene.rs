@@ -191,21 +191,12 @@ pub fn carve(file: &mut RestartFile, geometry: &WallGeometry, pose: &RigidPose) 
     let WallGeometry::Mesh(mesh) = geometry else {
         return 0;
     };
-    let bbox = mesh.trimesh().local_aabb();
     let mut scratch = ContactScratch::default();
     let mut hits = Vec::new();
     let before = file.particles.len();
     file.particles.retain(|p| {
         let local = pose.inverse_transform_point(p.x);
-        let reach = Vec3::splat(1.05 * p.r);
-        let near = local.cmpge(bbox.mins - reach).all() && local.cmple(bbox.maxs + reach).all();
-        if !near {
-            return true;
-        }
-        let touches = mesh
-            .sphere_contacts(local, p.r, 0.05 * p.r, &mut scratch, &mut hits)
-            .is_ok_and(|n| n > 0);
-        !(touches || mesh.winding_number(local) > 0.5)
+        !mesh.takes_sphere(local, p.r, &mut scratch, &mut hits)
     });
     let kept: std::collections::HashSet<u64> = file.particles.iter().map(|p| p.id).collect();
     file.pairs

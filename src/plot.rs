@@ -203,22 +203,32 @@ fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &Panel) -> R
                 format!("{} {what}", s.label)
             }
         };
-        chart
-            .draw_series(
-                s.points
-                    .iter()
-                    .map(|&q| Circle::new(q, radius, c.mix(0.45).filled())),
-            )
-            .map_err(e)?
-            .label(name("samples"))
-            .legend(move |(x, y)| Circle::new((x, y), 3, c.mix(0.6).filled()));
-        chart
-            .draw_series(LineSeries::new(s.smooth.iter().copied(), c.stroke_width(2)))
-            .map_err(e)?
-            .label(name(&s.line_name))
-            .legend(move |(x, y)| {
-                PathElement::new(vec![(x - 9, y), (x + 9, y)], c.stroke_width(2))
-            });
+        // a series without points (a fitted line alone) or without a line (points alone)
+        // gets no legend entry for the missing part
+        if !s.points.is_empty() {
+            chart
+                .draw_series(
+                    s.points
+                        .iter()
+                        .map(|&q| Circle::new(q, radius, c.mix(0.45).filled())),
+                )
+                .map_err(e)?
+                .label(if s.smooth.is_empty() && !s.label.is_empty() {
+                    s.label.clone() // points alone: their label names them
+                } else {
+                    name("samples")
+                })
+                .legend(move |(x, y)| Circle::new((x, y), 3, c.mix(0.6).filled()));
+        }
+        if !s.smooth.is_empty() {
+            chart
+                .draw_series(LineSeries::new(s.smooth.iter().copied(), c.stroke_width(2)))
+                .map_err(e)?
+                .label(name(&s.line_name))
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x - 9, y), (x + 9, y)], c.stroke_width(2))
+                });
+        }
     }
     chart
         .configure_series_labels()

@@ -174,6 +174,48 @@ impl Simulation {
         doomed.len()
     }
 
+    /// Removes the particles that wall body `index`'s mesh would overlap or enclose at
+    /// `pose` (a tool put into the bed); returns how many (0 for an analytic wall).
+    pub fn remove_particles_taken_by(
+        &mut self,
+        index: u16,
+        pose: &powdersim_systems::walls::Pose,
+    ) -> usize {
+        use powdersim_systems::walls::{WallBody, WallGeometry};
+        let w = self.world();
+        let mesh = w
+            .query::<&WallBody>()
+            .iter(w)
+            .find(|b| b.index == index)
+            .and_then(|b| match &b.geometry {
+                WallGeometry::Mesh(m) => Some(m.clone()),
+                WallGeometry::Analytic(_) => None,
+            });
+        let Some(mesh) = mesh else {
+            return 0;
+        };
+        let mut scratch = powdersim_systems::geometry::ContactScratch::default();
+        let mut hits = Vec::new();
+        let doomed: Vec<Entity> = w
+            .query::<(Entity, &Position, &Radius)>()
+            .iter(w)
+            .filter(|(_, x, r)| {
+                mesh.takes_sphere(
+                    pose.inverse_transform_point(x.0),
+                    r.0,
+                    &mut scratch,
+                    &mut hits,
+                )
+            })
+            .map(|(e, _, _)| e)
+            .collect();
+        for e in &doomed {
+            w.despawn(*e);
+        }
+        w.resource_mut::<ContactLists>().dirty = true;
+        doomed.len()
+    }
+
     /// Total mass of the particles, kg.
     pub fn particle_mass(&mut self) -> f64 {
         let w = self.world();

@@ -359,6 +359,8 @@ pub enum WallShape {
     Ft4Vessel(#[serde(default)] crate::testers::ft4::geometry::VesselParams),
     /// The generated FT4 twisted two-bladed impeller with hub and shaft.
     Ft4Blade(#[serde(default)] crate::testers::ft4::geometry::BladeParams),
+    /// The generated FT4 shear head: a plate with radial vanes underneath and a shaft.
+    Ft4ShearHead(#[serde(default)] crate::testers::ft4_shear_cell::geometry::ShearHeadParams),
 }
 
 fn unit_scale() -> f64 {

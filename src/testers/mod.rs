@@ -128,6 +128,9 @@ register_testers! {
     /// The FT4 compressibility test: a load-controlled piston steps the normal stress
     /// and the volume change is reported against it.
     Ft4Compressibility(ft4_compressibility::Ft4CompressibilitySpec),
+    /// The FT4 rotational shear cell: a bladed head under a load-controlled normal stress
+    /// pre-shears and shears the bed; the yield locus and flow function are reported.
+    Ft4ShearCell(ft4_shear_cell::Ft4ShearCellSpec),
 }
 
 /// The tester of scenario `s`, if it has one.

@@ -405,6 +405,6 @@ pub fn restore(world: &mut World, file: &RestartFile, keep_dt: Option<f64>) -> R
     store.sync_spheres();
     world.insert_resource(store);
     world.insert_resource(lists);
-    crate::walls::servo::restore_servo_states(world, &file.servo_states, file.time.t);
+    crate::walls::servo::restore_servo_states(world, &file.servo_states);
     Ok(())
 }

@@ -95,7 +95,7 @@ impl Default for BladeParams {
     }
 }
 
-fn require(
+pub(crate) fn require(
     ok: bool,
     name: &'static str,
     value: f64,
@@ -112,7 +112,7 @@ fn require(
     }
 }
 
-fn positive(name: &'static str, value: f64) -> Result<(), MeshError> {
+pub(crate) fn positive(name: &'static str, value: f64) -> Result<(), MeshError> {
     require(
         value.is_finite() && value > 0.0,
         name,
@@ -121,7 +121,7 @@ fn positive(name: &'static str, value: f64) -> Result<(), MeshError> {
     )
 }
 
-fn segments(name: &'static str, value: u32, min: u32) -> Result<(), MeshError> {
+pub(crate) fn segments(name: &'static str, value: u32, min: u32) -> Result<(), MeshError> {
     require(
         (min..=MAX_SEGMENTS).contains(&value),
         name,
@@ -132,7 +132,7 @@ fn segments(name: &'static str, value: u32, min: u32) -> Result<(), MeshError> {
 
 /// A solid of revolution about z from an (r, z) profile; r = 0 points become single poles.
 /// Traversed from the bottom of the axis, outside, to the top, the result is outward-wound.
-fn lathe(profile: &[(f64, f64)], n: u32) -> TriangleMesh {
+pub(crate) fn lathe(profile: &[(f64, f64)], n: u32) -> TriangleMesh {
     let mut mesh = TriangleMesh::default();
     let rings: Vec<(u32, bool)> = profile
         .iter()
@@ -241,7 +241,7 @@ pub fn ft4_blade(params: &BladeParams) -> Result<TriangleMesh, MeshError> {
 }
 
 /// One closed, outward-wound twisted blade from radial position `root` to `tip`.
-fn twisted_slab(p: &BladeParams, phase: f64, root: f64, tip: f64) -> TriangleMesh {
+pub(crate) fn twisted_slab(p: &BladeParams, phase: f64, root: f64, tip: f64) -> TriangleMesh {
     let (nr, nz) = (p.radial_segments, p.axial_segments);
     let half_t = p.blade_thickness / 2.0;
     let u = |i: u32| root + (tip - root) * i as f64 / nr as f64;

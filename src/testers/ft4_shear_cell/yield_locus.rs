@@ -225,6 +225,28 @@ pub fn fit_yield_locus(shear_points: &[StressPoint]) -> Result<YieldLocus, Yield
     })
 }
 
+/// Standard error of the fitted cohesion (the intercept), Pa:
+/// `s·sqrt(1/n + σ̄²/S_σσ)` with `s² = Σ residual²/(n − 2)`; `None` with fewer than three
+/// points (a line through two points has no residual to judge it by).
+pub fn cohesion_standard_error_pa(shear_points: &[StressPoint], locus: &YieldLocus) -> Option<f64> {
+    let n = shear_points.len();
+    if n < 3 {
+        return None;
+    }
+    let nf = n as f64;
+    let mean_sigma = shear_points.iter().map(|p| p.normal_stress_pa).sum::<f64>() / nf;
+    let s_xx: f64 = shear_points
+        .iter()
+        .map(|p| (p.normal_stress_pa - mean_sigma).powi(2))
+        .sum();
+    let residuals: f64 = shear_points
+        .iter()
+        .map(|p| (p.shear_stress_pa - locus.cohesion_pa - locus.slope * p.normal_stress_pa).powi(2))
+        .sum();
+    let s2 = residuals / (nf - 2.0);
+    Some((s2 * (1.0 / nf + mean_sigma * mean_sigma / s_xx)).sqrt())
+}
+
 /// Circle with centre `centre_pa` tangent to the locus; the tangent point is the
 /// foot of the perpendicular from the centre: `(p − R sinφ, R cosφ)`.
 fn tangent_circle(locus: &YieldLocus, centre_pa: f64) -> MohrCircle {
@@ -302,6 +324,49 @@ pub fn analyse_shear_test(
         return Err(YieldLocusError::ShearPointNotBelowPreShear(index));
     }
     let consolidation_circle = consolidation_circle(&yield_locus, pre_shear)?;
+    analysis_with(yield_locus, consolidation_circle)
+}
+
+/// [`analyse_shear_test`], but when the pre-shear point lies above the fitted locus (no
+/// circle through it is tangent to the locus: noisy shear points), the consolidation
+/// circle is [`end_point_circle`] instead. The flag says whether it was.
+pub fn analyse_shear_test_or_end_point(
+    pre_shear: &StressPoint,
+    shear_points: &[StressPoint],
+) -> Result<(ShearCellAnalysis, bool), YieldLocusError> {
+    match analyse_shear_test(pre_shear, shear_points) {
+        Err(YieldLocusError::NoConsolidationCircle) => {
+            let locus = fit_yield_locus(shear_points)?;
+            let circle = end_point_circle(&locus, pre_shear)?;
+            Ok((analysis_with(locus, circle)?, true))
+        }
+        other => other.map(|a| (a, false)),
+    }
+}
+
+/// The circle through the pre-shear point and tangent there to the line of the locus's
+/// slope through it (the locus moved parallel up to its end point): centre
+/// `σ_pre + τ_pre·tanφ`, radius `τ_pre/cosφ`. It is the standard consolidation circle
+/// when the point lies on the locus, and stands in for it when the point lies above.
+pub fn end_point_circle(
+    locus: &YieldLocus,
+    pre_shear: &StressPoint,
+) -> Result<MohrCircle, YieldLocusError> {
+    let sigma_pre = check_positive(pre_shear.normal_stress_pa, "the pre-shear normal stress")?;
+    let tau_pre = check_positive(pre_shear.shear_stress_pa, "the pre-shear shear stress")?;
+    let phi = locus.angle_of_internal_friction_rad();
+    Ok(MohrCircle {
+        centre_pa: sigma_pre + tau_pre * phi.tan(),
+        radius_pa: tau_pre / phi.cos(),
+        tangent_point: pre_shear.clone(),
+    })
+}
+
+/// The analysis of a fitted locus with its consolidation circle.
+fn analysis_with(
+    yield_locus: YieldLocus,
+    consolidation_circle: MohrCircle,
+) -> Result<ShearCellAnalysis, YieldLocusError> {
     let unconfined_yield_circle = unconfined_yield_circle(&yield_locus);
     let unconfined_yield_strength_pa = unconfined_yield_circle.major_principal_stress_pa();
     let major_principal_stress_pa = consolidation_circle.major_principal_stress_pa();
@@ -460,5 +525,55 @@ mod tests {
         assert!(classify_flow_function(f64::NAN).is_err());
         assert_eq!(mean_pre_shear_stress_pa(&[]), Err(E::EmptyPreShearSeries));
         assert!(E::NoConsolidationCircle.to_string().contains("check"));
+    }
+
+    #[test]
+    fn the_cohesion_standard_error_is_the_intercepts() {
+        // points (1, 2), (2, 3), (3, 5) kPa: slope 1.5, intercept 1/3 kPa; residuals
+        // 1/6, −1/3, 1/6 → Σ = 1/6, s² = 1/6; σ̄ = 2, S_σσ = 2 → se² = (1/6)(1/3 + 2) = 7/18
+        let k = 1000.0;
+        let pts = [
+            StressPoint::new(1.0 * k, 2.0 * k),
+            StressPoint::new(2.0 * k, 3.0 * k),
+            StressPoint::new(3.0 * k, 5.0 * k),
+        ];
+        let locus = fit_yield_locus(&pts).unwrap();
+        assert!((locus.cohesion_pa - k / 3.0).abs() < 1e-9);
+        let se = cohesion_standard_error_pa(&pts, &locus).unwrap();
+        assert!((se - k * (7.0f64 / 18.0).sqrt()).abs() < 1e-9, "{se}");
+        assert_eq!(cohesion_standard_error_pa(&pts[..2], &locus), None);
+    }
+
+    #[test]
+    fn the_end_point_circle_is_the_consolidation_circle_for_a_point_on_the_locus() {
+        // locus τ = 0.5 + 0.6σ kPa; the pre-shear point (10, 6.5) lies on it
+        let k = 1000.0;
+        let pts = [
+            StressPoint::new(3.0 * k, 2.3 * k),
+            StressPoint::new(6.0 * k, 4.1 * k),
+        ];
+        let locus = fit_yield_locus(&pts).unwrap();
+        let pre = StressPoint::new(10.0 * k, 6.5 * k);
+        let standard = consolidation_circle(&locus, &pre).unwrap();
+        let end = end_point_circle(&locus, &pre).unwrap();
+        assert!((standard.centre_pa - end.centre_pa).abs() < 1e-5 * k);
+        assert!((standard.radius_pa - end.radius_pa).abs() < 1e-5 * k);
+        // hand: tanφ = 0.6, cosφ = 1/sqrt(1.36): centre 10 + 6.5·0.6 = 13.9, R = 6.5·sqrt(1.36)
+        assert!((end.centre_pa - 13.9 * k).abs() < 1e-9 * k);
+        assert!((end.radius_pa - 6.5 * k * 1.36f64.sqrt()).abs() < 1e-9 * k);
+        // a point above the locus: no standard circle, the end-point one is used
+        let above = StressPoint::new(10.0 * k, 7.5 * k);
+        assert_eq!(
+            analyse_shear_test(&above, &pts),
+            Err(YieldLocusError::NoConsolidationCircle)
+        );
+        let (a, fallback) = analyse_shear_test_or_end_point(&above, &pts).unwrap();
+        assert!(fallback);
+        assert!(
+            (a.major_principal_stress_pa - (10.0 + 4.5 + 7.5 * 1.36f64.sqrt()) * k).abs()
+                < 1e-6 * k
+        );
+        let (_, fallback) = analyse_shear_test_or_end_point(&pre, &pts).unwrap();
+        assert!(!fallback);
     }
 }

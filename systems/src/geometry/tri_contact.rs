@@ -290,6 +290,27 @@ impl ContactMesh {
         super::mesh::winding_number(corners, p)
     }
 
+    /// Whether a sphere at `centre` (body frame) of radius `r` touches the mesh (within
+    /// 5 % of r) or lies inside it: a particle a tool put there would overlap.
+    pub fn takes_sphere(
+        &self,
+        centre: DVec3,
+        r: f64,
+        scratch: &mut ContactScratch,
+        hits: &mut Vec<SurfaceContact>,
+    ) -> bool {
+        let bbox = self.trimesh.local_aabb();
+        let reach = DVec3::splat(1.05 * r);
+        let near = centre.cmpge(bbox.mins - reach).all() && centre.cmple(bbox.maxs + reach).all();
+        if !near {
+            return false;
+        }
+        let touches = self
+            .sphere_contacts(centre, r, 0.05 * r, scratch, hits)
+            .is_ok_and(|n| n > 0);
+        touches || self.winding_number(centre) > 0.5
+    }
+
     /// Number of triangles (after dropping degenerate ones).
     pub fn num_triangles(&self) -> usize {
         self.normals.len()

@@ -9,7 +9,7 @@ use std::sync::mpsc::{sync_channel, SyncSender};
 /// What the run sends the writer thread.
 enum Message {
     /// A frame to write to these formats.
-    Frame(OwnedFrame, Formats),
+    Frame(Box<(OwnedFrame, Formats)>),
     /// Answer on this channel once every frame before it is written.
     Flush(SyncSender<()>),
 }
@@ -40,7 +40,7 @@ impl BackgroundWriter {
             .spawn(move || {
                 for message in rx {
                     match message {
-                        Message::Frame(frame, formats) => writer.write(&frame, formats)?,
+                        Message::Frame(f) => writer.write(&f.0, f.1)?,
                         Message::Flush(ack) => {
                             let _ = ack.send(());
                         }
@@ -63,7 +63,7 @@ impl BackgroundWriter {
         let sent = self
             .tx
             .as_ref()
-            .is_some_and(|tx| tx.send(Message::Frame(frame, formats)).is_ok());
+            .is_some_and(|tx| tx.send(Message::Frame(Box::new((frame, formats)))).is_ok());
         if sent {
             Ok(())
         } else {

@@ -22,7 +22,7 @@
 //! × dt must stay far below a particle radius.
 
 use super::{BodyLoad, BodyVelocity, Pose, WallBody};
-use crate::resources::{PhysicsSettings, SimTime};
+use crate::resources::SimTime;
 use crate::Vec3;
 use bevy_ecs::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -53,7 +53,8 @@ pub struct ForceServo {
     /// the body carries no load at all).
     #[serde(default)]
     pub approach_below: f64,
-    /// Constant angular velocity about the body origin (a turning shear head), rad/s.
+    /// Angular velocity about the body origin at the start (a turning shear head), rad/s;
+    /// a tester may change it as its test goes on ([`ServoState::angular`]).
     #[serde(default)]
     pub angular: Vec3,
 }
@@ -111,6 +112,36 @@ pub struct ServoState {
     pub integral: f64,
     /// Load measured at the end of the last step, N.
     pub load: f64,
+    /// Angular velocity about the body origin, rad/s (starts as [`ForceServo::angular`];
+    /// a tester turns a shear head on and off through it).
+    #[serde(default)]
+    pub angular: Vec3,
+    /// Rotation turned so far, applied before the initial pose's rotation.
+    #[serde(default)]
+    pub rotation: crate::Quat,
+    /// Angle turned so far, rad (the sum of |angular|·dt).
+    #[serde(default)]
+    pub turned: f64,
+}
+
+impl ServoState {
+    /// The state of a servo before its first step.
+    pub fn new(servo: &ForceServo) -> Self {
+        ServoState {
+            target_force: servo.target_force,
+            angular: servo.angular,
+            ..Default::default()
+        }
+    }
+
+    /// Turns the body by its angular velocity over `dt`.
+    pub fn turn(&mut self, dt: f64) {
+        if self.angular != Vec3::ZERO {
+            self.rotation =
+                (crate::Quat::from_scaled_axis(self.angular * dt) * self.rotation).normalize();
+            self.turned += self.angular.length() * dt;
+        }
+    }
 }
 
 /// A load-controlled body: its settings, its pose before any travel and its state.
@@ -155,26 +186,23 @@ pub fn servo_load(force: Vec3, unit_direction: Vec3) -> f64 {
     -force.dot(unit_direction)
 }
 
-/// The pose of a servo body after `travel` along `d` and a turn at `angular` for `t`.
-pub fn servo_pose(initial: &Pose, d: Vec3, travel: f64, angular: Vec3, t: f64) -> Pose {
+/// The pose of a servo body after `travel` along `d` and a turn by `rotation`.
+pub fn servo_pose(initial: &Pose, d: Vec3, travel: f64, rotation: crate::Quat) -> Pose {
     Pose {
         translation: initial.translation + d * travel,
-        rotation: crate::Quat::from_scaled_axis(angular * t) * initial.rotation,
+        rotation: rotation * initial.rotation,
     }
 }
 
 /// Moves every servo body for this step from the load of the last (kinematics stage).
 pub fn drive_servo_bodies(
     time: Res<SimTime>,
-    physics: Res<PhysicsSettings>,
     hold: Option<Res<super::stage::HoldKinematics>>,
     mut q: Query<(&mut ServoBody, &mut Pose, &mut BodyVelocity)>,
 ) {
     let held = hold.is_some_and(|h| h.0);
-    let t = super::stage::force_time(&time, &physics);
     for (mut body, mut pose, mut v) in &mut q {
         let d = body.servo.unit_direction();
-        let angular = body.servo.angular;
         if held {
             *pose = body.initial;
             *v = BodyVelocity {
@@ -191,10 +219,11 @@ pub fn drive_servo_bodies(
         let speed = servo_speed(servo, state, time.dt);
         state.speed = speed;
         state.travel += speed * time.dt;
-        *pose = servo_pose(initial, d, state.travel, angular, t);
+        state.turn(time.dt);
+        *pose = servo_pose(initial, d, state.travel, state.rotation);
         *v = BodyVelocity {
             linear: d * speed,
-            angular,
+            angular: state.angular,
             origin: pose.translation,
         };
     }
@@ -217,13 +246,13 @@ pub fn capture_servo_states(world: &mut World) -> Vec<(u16, ServoState)> {
 }
 
 /// Puts saved servo states back (by body index) and poses the bodies accordingly.
-pub fn restore_servo_states(world: &mut World, saved: &[(u16, ServoState)], t: f64) {
+pub fn restore_servo_states(world: &mut World, saved: &[(u16, ServoState)]) {
     let mut q = world.query::<(&WallBody, &mut ServoBody, &mut Pose)>();
     for (w, mut body, mut pose) in q.iter_mut(world) {
         if let Some((_, s)) = saved.iter().find(|(i, _)| *i == w.index) {
             body.state = *s;
             let d = body.servo.unit_direction();
-            *pose = servo_pose(&body.initial, d, s.travel, body.servo.angular, t);
+            *pose = servo_pose(&body.initial, d, s.travel, s.rotation);
         }
     }
 }
@@ -365,5 +394,35 @@ mod tests {
         s.approach_speed = -1.0;
         assert!(s.validate().unwrap_err().contains("approach_speed"));
         assert!(piston(1e-3, 0.0).validate().is_ok());
+    }
+
+    #[test]
+    fn a_turning_body_turns_by_its_rate_and_stops_when_told() {
+        let mut servo = piston(1e-3, 0.0);
+        servo.angular = Vec3::new(0.0, 0.0, 2.0);
+        let mut s = ServoState::new(&servo);
+        assert_eq!(s.angular, servo.angular);
+        let dt = 1e-4;
+        for _ in 0..5000 {
+            s.turn(dt);
+        }
+        // 0.5 s at 2 rad/s: 1 rad about +z
+        let (axis, angle) = s.rotation.to_axis_angle();
+        assert!((angle - 1.0).abs() < 1e-9, "{angle}");
+        assert!((axis - Vec3::Z).length() < 1e-9);
+        assert!((s.turned - 1.0).abs() < 1e-9);
+        // stopped: the pose stays where it is
+        s.angular = Vec3::ZERO;
+        let before = s.rotation;
+        s.turn(dt);
+        assert_eq!(s.rotation, before);
+        let initial = Pose {
+            translation: Vec3::new(0.0, 0.0, 0.02),
+            rotation: crate::Quat::IDENTITY,
+        };
+        let pose = servo_pose(&initial, Vec3::NEG_Z, 0.005, s.rotation);
+        assert!((pose.translation.z - 0.015).abs() < 1e-15);
+        let x = pose.rotation * Vec3::X;
+        assert!((x - Vec3::new(1f64.cos(), 1f64.sin(), 0.0)).length() < 1e-9);
     }
 }
