@@ -174,6 +174,15 @@ pub fn run_with_tester(
 /// ([`crate::resume`]); `loaded` must be the scenario it was started with.
 pub fn resume(mut loaded: LoadedScenario, opts: &RunOptions) -> anyhow::Result<Summary> {
     let restart = opts.out.join("restart.json");
+    if !restart.exists() && !opts.out.join("summary.json").exists() {
+        // stopped before its first restart file (or never started): nothing to continue
+        // from, so the run starts again from the beginning
+        eprintln!(
+            "note: {} has no restart file yet (the run was stopped before its first one): running it from the start",
+            opts.out.display()
+        );
+        return run(loaded, opts);
+    }
     let file = crate::restart_file::read_restart(&restart).map_err(|e| {
         anyhow::anyhow!("{e} (--resume continues from the run folder's restart.json)")
     })?;

@@ -182,9 +182,11 @@ fn a_killed_shear_test_resumed_ends_as_the_uninterrupted_one() {
         let _ = std::fs::remove_dir_all(&killed);
         let mut child = short_run(&killed).spawn().unwrap();
         let t0 = std::time::Instant::now();
+        // the head turns (a pre-shear has begun) and a restart file of that state exists
         let turning = || {
-            std::fs::read_to_string(killed.join("run_state.json"))
-                .is_ok_and(|s| s.contains("PreShear") || s.contains("Shear"))
+            killed.join("restart.json").exists()
+                && std::fs::read_to_string(killed.join("run_state.json"))
+                    .is_ok_and(|s| s.contains("\"phase\":\"PreShear\""))
         };
         while !turning() {
             if child.try_wait().unwrap().is_some() || t0.elapsed().as_secs() > 300 {

@@ -79,7 +79,7 @@ fn a_killed_run_resumed_ends_as_the_uninterrupted_run_bit_for_bit() {
         let _ = std::fs::remove_dir_all(&killed);
         let mut child = command(&killed, &[]).spawn().unwrap();
         let t0 = Instant::now();
-        while !killed.join("run_state.json").exists() {
+        while !(killed.join("run_state.json").exists() && killed.join("restart.json").exists()) {
             assert!(t0.elapsed() < Duration::from_secs(300), "no run_state.json");
             std::thread::sleep(Duration::from_millis(5));
         }
