@@ -9,7 +9,7 @@
 use crate::scenario::OutputSpec;
 use bevy_ecs::prelude::*;
 use powdersim_systems::output::{
-    body_outlines, capture_frame, BackgroundWriter, Formats, OutputError, SeriesWriter,
+    body_outlines, capture_frame, BackgroundWriter, BodyOutline, Formats, OutputError, SeriesWriter,
 };
 use std::path::Path;
 
@@ -50,34 +50,36 @@ impl RunOutputs {
         dt: f64,
         steps: u64,
     ) -> Result<Self, OutputError> {
-        let vtk_every = steps_between(spec.vtk, dt);
-        let ensight_every = steps_between(spec.ensight, dt);
-        let mut outputs = RunOutputs {
-            writer: None,
-            vtk_every,
-            ensight_every,
-        };
-        let formats = due(0, vtk_every, ensight_every);
-        if formats == Formats::default() {
-            return Ok(outputs);
-        }
-        let ensight_steps = ensight_every.map_or(0, |k| steps / k + 1) as usize;
-        let series = SeriesWriter::new(dir, body_outlines(world), formats, ensight_steps)?;
-        outputs.writer = Some(BackgroundWriter::spawn(series)?);
+        let mut outputs = Self::open(world, spec, (dt, steps), |outlines, formats, n| {
+            SeriesWriter::new(dir, outlines, formats, n)
+        })?;
         outputs.after_step(world, 0)?;
         Ok(outputs)
     }
 
-    /// [`RunOutputs::start`] for a run continued from its restart after `steps` steps at
-    /// time `t` (s): the series on disk are kept up to that time (a frame due at the
-    /// restart's step is on disk: [`RunOutputs::flush`] runs before every restart file)
-    /// and continued.
+    /// [`RunOutputs::start`] for a run continued from its restart at time `t` (s): the
+    /// series on disk are kept up to that time (a frame due at the restart's step is on
+    /// disk: [`RunOutputs::flush`] runs before every restart file) and continued.
     pub fn resume(
         world: &mut World,
         dir: &Path,
         spec: &OutputSpec,
-        (dt, steps_total): (f64, u64),
+        (dt, steps): (f64, u64),
         t: f64,
+    ) -> Result<Self, OutputError> {
+        Self::open(world, spec, (dt, steps), |outlines, formats, n| {
+            SeriesWriter::resume(dir, outlines, formats, n, t)
+        })
+    }
+
+    /// The cadences, and the writer thread over the series `series` makes from the
+    /// bodies' outlines, the formats and the EnSight steps expected (none when no
+    /// visual output is on).
+    fn open(
+        world: &mut World,
+        spec: &OutputSpec,
+        (dt, steps): (f64, u64),
+        series: impl FnOnce(Vec<BodyOutline>, Formats, usize) -> Result<SeriesWriter, OutputError>,
     ) -> Result<Self, OutputError> {
         let vtk_every = steps_between(spec.vtk, dt);
         let ensight_every = steps_between(spec.ensight, dt);
@@ -90,9 +92,9 @@ impl RunOutputs {
         if formats == Formats::default() {
             return Ok(outputs);
         }
-        let ensight_steps = ensight_every.map_or(0, |k| steps_total / k + 1) as usize;
-        let series = SeriesWriter::resume(dir, body_outlines(world), formats, ensight_steps, t)?;
-        outputs.writer = Some(BackgroundWriter::spawn(series)?);
+        let ensight_steps = ensight_every.map_or(0, |k| steps / k + 1) as usize;
+        let writer = series(body_outlines(world), formats, ensight_steps)?;
+        outputs.writer = Some(BackgroundWriter::spawn(writer)?);
         Ok(outputs)
     }
 

@@ -133,6 +133,36 @@ register_testers! {
     Ft4ShearCell(ft4_shear_cell::Ft4ShearCellSpec),
 }
 
+/// A tester's state resource `T` as run_state.json fields: one object under `key`
+/// (nothing when the world has no `T`).
+pub fn save_resource<T: bevy_ecs::resource::Resource + Serialize>(
+    world: &World,
+    key: &str,
+) -> Fields {
+    let mut f = Fields::new();
+    if let Some(Ok(v @ Value::Object(_))) = world.get_resource::<T>().map(serde_json::to_value) {
+        f.insert(key.into(), v);
+    }
+    f
+}
+
+/// Puts the state resource `T` saved under `key` back into `world`; the error names
+/// `what` it is.
+pub fn restore_resource<T: bevy_ecs::resource::Resource + serde::de::DeserializeOwned>(
+    world: &mut World,
+    saved: &Fields,
+    key: &str,
+    what: &str,
+) -> Result<(), String> {
+    let v = saved
+        .get(key)
+        .ok_or_else(|| format!("no {key} in the saved state"))?;
+    let t: T =
+        serde_json::from_value(v.clone()).map_err(|e| format!("{what}'s saved state: {e}"))?;
+    world.insert_resource(t);
+    Ok(())
+}
+
 /// The tester of scenario `s`, if it has one.
 pub fn of(s: &Scenario) -> Option<&dyn Tester> {
     s.tester.as_ref().map(TesterSpec::tester)

@@ -35,7 +35,6 @@ use bevy_ecs::prelude::*;
 use plugin::{CompressionTest, CompressionTestPlugin};
 use powdersim_systems::bed::cross_section_area;
 use serde::{Deserialize, Serialize};
-use serde_json::Value;
 use std::path::Path;
 
 /// FT4 compressibility settings (`tester: Some(Ft4Compressibility((piston: "piston")))`).
@@ -250,27 +249,16 @@ impl Tester for Ft4CompressibilitySpec {
     }
 
     fn save_state(&self, world: &World) -> Fields {
-        match world
-            .get_resource::<CompressionTest>()
-            .map(serde_json::to_value)
-        {
-            Some(Ok(Value::Object(m))) => {
-                let mut f = Fields::new();
-                f.insert("compression_test".into(), Value::Object(m));
-                f
-            }
-            _ => Fields::new(),
-        }
+        super::save_resource::<CompressionTest>(world, "compression_test")
     }
 
     fn restore_state(&self, world: &mut World, saved: &Fields) -> Result<(), String> {
-        let Some(v) = saved.get("compression_test") else {
-            return Err("no compression_test in the saved state".into());
-        };
-        let t: CompressionTest = serde_json::from_value(v.clone())
-            .map_err(|e| format!("the compressibility test's saved state: {e}"))?;
-        world.insert_resource(t);
-        Ok(())
+        super::restore_resource::<CompressionTest>(
+            world,
+            saved,
+            "compression_test",
+            "the compressibility test",
+        )
     }
 
     fn report(&self, sim: &mut Simulation, out: &Path) -> anyhow::Result<TesterReport> {

@@ -43,7 +43,6 @@ use powdersim_systems::resources::SimTime;
 use powdersim_systems::walls::servo::{servo_pose, ServoBody};
 use powdersim_systems::walls::{Pose, WallBody};
 use serde::{Deserialize, Serialize};
-use serde_json::Value;
 use std::path::Path;
 
 /// FT4 shear-cell settings (`tester: Some(Ft4ShearCell((head: "head")))`).
@@ -351,24 +350,11 @@ impl Tester for Ft4ShearCellSpec {
     }
 
     fn save_state(&self, world: &World) -> Fields {
-        match world.get_resource::<ShearTest>().map(serde_json::to_value) {
-            Some(Ok(Value::Object(m))) => {
-                let mut f = Fields::new();
-                f.insert("shear_test".into(), Value::Object(m));
-                f
-            }
-            _ => Fields::new(),
-        }
+        super::save_resource::<ShearTest>(world, "shear_test")
     }
 
     fn restore_state(&self, world: &mut World, saved: &Fields) -> Result<(), String> {
-        let Some(v) = saved.get("shear_test") else {
-            return Err("no shear_test in the saved state".into());
-        };
-        let t: ShearTest = serde_json::from_value(v.clone())
-            .map_err(|e| format!("the shear-cell test's saved state: {e}"))?;
-        world.insert_resource(t);
-        Ok(())
+        super::restore_resource::<ShearTest>(world, saved, "shear_test", "the shear-cell test")
     }
 
     fn report(&self, sim: &mut Simulation, out: &Path) -> anyhow::Result<TesterReport> {
