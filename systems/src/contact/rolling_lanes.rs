@@ -163,7 +163,7 @@ pub(crate) mod test_support {
             } else {
                 rng.random_range(0.0..0.1)
             },
-            cohesion: if case % 2 == 0 {
+            cohesion: if case.is_multiple_of(2) {
                 0.0
             } else {
                 rng.random_range(0.0..0.01)
