@@ -133,6 +133,23 @@ register_testers! {
     Ft4ShearCell(ft4_shear_cell::Ft4ShearCellSpec),
 }
 
+/// The wall called `name`: its index in the scenario and its body index in the app
+/// (walls present from the start first, then those entering after the fill).
+pub fn named_wall(s: &Scenario, name: &str) -> Option<(usize, u16)> {
+    let i = s.walls.iter().position(|w| w.name == name)?;
+    let order = crate::app::wall_order(s);
+    Some((i, order.iter().position(|&k| k == i).unwrap_or(i) as u16))
+}
+
+/// The error for a tester `field` naming a wall `name` the scenario does not have.
+pub fn no_such_wall(s: &Scenario, field: &str, name: &str) -> String {
+    let walls: Vec<&str> = s.walls.iter().map(|w| w.name.as_str()).collect();
+    format!(
+        "{field}: no wall is called {name:?} (walls: {})",
+        walls.join(", ")
+    )
+}
+
 /// A tester's state resource `T` as run_state.json fields: one object under `key`
 /// (nothing when the world has no `T`).
 pub fn save_resource<T: bevy_ecs::resource::Resource + Serialize>(

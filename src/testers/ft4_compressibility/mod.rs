@@ -113,28 +113,18 @@ fn sample_interval() -> f64 {
     1e-3
 }
 
-impl Ft4CompressibilitySpec {
-    /// The piston wall's index in the scenario and its body index in the app.
-    fn piston_wall(&self, s: &Scenario) -> Option<(usize, u16)> {
-        let i = s.walls.iter().position(|w| w.name == self.piston)?;
-        let order = crate::app::wall_order(s);
-        Some((i, order.iter().position(|&k| k == i).unwrap_or(i) as u16))
-    }
-}
+impl Ft4CompressibilitySpec {}
 
 impl Tester for Ft4CompressibilitySpec {
     fn validate(&self, s: &Scenario) -> Vec<String> {
         let mut out = Vec::new();
         let field = "tester.Ft4Compressibility";
         match s.walls.iter().find(|w| w.name == self.piston) {
-            None => {
-                let walls: Vec<&str> = s.walls.iter().map(|w| w.name.as_str()).collect();
-                out.push(format!(
-                    "{field}.piston: no wall is called {:?} (walls: {})",
-                    self.piston,
-                    walls.join(", ")
-                ));
-            }
+            None => out.push(super::no_such_wall(
+                s,
+                &format!("{field}.piston"),
+                &self.piston,
+            )),
             Some(w) => {
                 let down = powdersim_systems::Vec3::NEG_Z;
                 match &w.motion {
@@ -202,7 +192,7 @@ impl Tester for Ft4CompressibilitySpec {
 
     fn build(&self, app: &mut App, loaded: &LoadedScenario) -> Result<(), ScenarioError> {
         let s = &loaded.scenario;
-        let Some((i, body)) = self.piston_wall(s) else {
+        let Some((i, body)) = super::named_wall(s, &self.piston) else {
             return Ok(());
         };
         let w = &s.walls[i];

@@ -167,13 +167,6 @@ fn sample_interval() -> f64 {
 }
 
 impl Ft4ShearCellSpec {
-    /// The head wall's index in the scenario and its body index in the app.
-    fn head_wall(&self, s: &Scenario) -> Option<(usize, u16)> {
-        let i = s.walls.iter().position(|w| w.name == self.head)?;
-        let order = crate::app::wall_order(s);
-        Some((i, order.iter().position(|&k| k == i).unwrap_or(i) as u16))
-    }
-
     fn validate_stresses(&self, field: &str, out: &mut Vec<String>) {
         let pre = self.pre_shear_stress;
         if !(pre.is_finite() && pre > 0.0) {
@@ -277,14 +270,7 @@ impl Tester for Ft4ShearCellSpec {
         let mut out = Vec::new();
         let field = "tester.Ft4ShearCell";
         match s.walls.iter().find(|w| w.name == self.head) {
-            None => {
-                let walls: Vec<&str> = s.walls.iter().map(|w| w.name.as_str()).collect();
-                out.push(format!(
-                    "{field}.head: no wall is called {:?} (walls: {})",
-                    self.head,
-                    walls.join(", ")
-                ));
-            }
+            None => out.push(super::no_such_wall(s, &format!("{field}.head"), &self.head)),
             Some(w) => {
                 let down = powdersim_systems::Vec3::NEG_Z;
                 match &w.motion {
@@ -310,7 +296,7 @@ impl Tester for Ft4ShearCellSpec {
 
     fn build(&self, app: &mut App, loaded: &LoadedScenario) -> Result<(), ScenarioError> {
         let s = &loaded.scenario;
-        let Some((i, body)) = self.head_wall(s) else {
+        let Some((i, body)) = super::named_wall(s, &self.head) else {
             return Ok(());
         };
         let w = &s.walls[i];
