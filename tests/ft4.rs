@@ -106,6 +106,18 @@ fn blade_load_is_zero_above_the_bed_and_positive_in_it_and_rises_with_friction()
         "the powder must resist the blade: {axial} N, {torque} mN·m"
     );
     let bfe_rough = ft4.bfe_mJ.unwrap();
+    // the same integral from the blade's work summed every step (load × velocity × dt)
+    // instead of the samples every 5 ms: a sign or factor error in either would show
+    let step_work = ft4
+        .bfe_step_work_mJ
+        .expect("the blade's work summed every step");
+    println!(
+        "BFE from the samples {bfe_rough:.3} mJ, from the work summed every step {step_work:.3} mJ"
+    );
+    assert!(
+        (step_work - bfe_rough).abs() < 0.05 * bfe_rough,
+        "the sampled BFE ({bfe_rough} mJ) and the blade's work ({step_work} mJ) must agree within 5 %"
+    );
     let (smooth, _) = run_small(0.05);
     let bfe_smooth = Ft4Report::of(&smooth).unwrap().bfe_mJ.unwrap();
     println!("BFE: μ = 0.75 → {bfe_rough:.2} mJ, μ = 0.05 → {bfe_smooth:.2} mJ");

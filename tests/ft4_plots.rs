@@ -67,6 +67,7 @@ fn report_columns_experiment_bfe_and_plot_files() {
         powdersim::testers::ft4::report::Ft4Series {
             samples: &samples,
             labels: &[],
+            work: &[],
             programme: None,
             bfe_cycle: None,
         },

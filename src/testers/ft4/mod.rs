@@ -157,6 +157,8 @@ impl Tester for Ft4Spec {
         if let Some(mut s) = sim.world().get_resource_mut::<Ft4Sampler>() {
             s.samples.clear();
             s.labels.clear();
+            s.work = Default::default();
+            s.work_at_sample.clear();
             s.next = 0.0;
         }
         if let Some(mut a) = sim.world().get_resource_mut::<BladeArrival>() {
@@ -214,6 +216,7 @@ impl Tester for Ft4Spec {
         let series = report::Ft4Series {
             samples: &sampler.samples,
             labels: &sampler.labels,
+            work: &sampler.work_at_sample,
             programme: sampler.programme.as_ref(),
             bfe_cycle: self.bfe_cycle,
         };

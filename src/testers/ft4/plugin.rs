@@ -2,7 +2,7 @@
 //! between blade and wall) and the state it gathers, saved for `run --resume`.
 
 use crate::testers::ft4::analysis::arrival::{record_blade_arrival, Arrival, BladeArrival};
-use crate::testers::ft4::analysis::energy::Ft4Sample;
+use crate::testers::ft4::analysis::energy::{Ft4Sample, IntervalEnergy};
 use crate::testers::ft4::analysis::sampler::{sample_ft4_blade, Ft4Sampler};
 use crate::testers::ft4::analysis::wedge::{record_blade_wedging, BladeWedging};
 use crate::testers::ft4::programme::{Ft4Programme, SegmentLabel};
@@ -40,6 +40,8 @@ impl Plugin for Ft4TesterPlugin {
             samples: Vec::new(),
             programme: self.programme.clone(),
             labels: Vec::new(),
+            work: IntervalEnergy::default(),
+            work_at_sample: Vec::new(),
         });
         app.insert_resource(BladeWedging::default());
         app.insert_resource(BladeArrival {
@@ -74,6 +76,12 @@ pub struct Ft4State {
     pub samples: Vec<Ft4Sample>,
     /// One label per sample.
     pub labels: Vec<SegmentLabel>,
+    /// The blade's running work, J (absent from files written before it existed).
+    #[serde(default)]
+    pub work: IntervalEnergy,
+    /// The running work at each sample, J.
+    #[serde(default)]
+    pub work_at_sample: Vec<IntervalEnergy>,
     /// Time of the next sample, s.
     pub sample_next: f64,
     /// The blade-arrival record: samples seen, the bed before, the arrival.
@@ -98,6 +106,10 @@ impl Ft4State {
         Ft4State {
             samples: sampler.map(|s| s.samples.clone()).unwrap_or_default(),
             labels: sampler.map(|s| s.labels.clone()).unwrap_or_default(),
+            work: sampler.map(|s| s.work).unwrap_or_default(),
+            work_at_sample: sampler
+                .map(|s| s.work_at_sample.clone())
+                .unwrap_or_default(),
             sample_next: sampler.map_or(0.0, |s| s.next),
             arrival: arrival.map_or((0, None, None), |a| (a.seen, a.before, a.arrival)),
             wedging: world.get_resource::<BladeWedging>().copied(),
@@ -111,6 +123,8 @@ impl Ft4State {
         if let Some(mut sampler) = world.get_resource_mut::<Ft4Sampler>() {
             sampler.samples = self.samples;
             sampler.labels = self.labels;
+            sampler.work = self.work;
+            sampler.work_at_sample = self.work_at_sample;
             sampler.next = self.sample_next;
         }
         if let Some(mut a) = world.get_resource_mut::<BladeArrival>() {

@@ -14,8 +14,8 @@ use crate::testers::ft4::analysis::cycles::{
     cycle_energies, flow_rate_index, stability_index, CycleEnergy,
 };
 use crate::testers::ft4::analysis::energy::{
-    cumulative_energy, interval_energies, thesis_interval_energies, traverse_energy, Ft4Sample,
-    Traverse,
+    cumulative_energy, interval_energies, intervals_of_running_work, thesis_interval_energies,
+    traverse_energy, Ft4Sample, IntervalEnergy, Traverse,
 };
 use crate::testers::ft4::analysis::gradient::sample_energy_gradient;
 use crate::testers::ft4::analysis::means::downward_test_means;
@@ -50,6 +50,9 @@ pub struct Ft4Series<'a> {
     pub samples: &'a [Ft4Sample],
     /// One label per sample.
     pub labels: &'a [SegmentLabel],
+    /// The blade's running work (summed every step) at each sample, J; empty when not
+    /// recorded.
+    pub work: &'a [IntervalEnergy],
     /// The blade's programme (None: every sample counts as one downward test).
     pub programme: Option<&'a Ft4Programme>,
     /// Cycle whose downward test is the BFE (None: the first downward test).
@@ -92,6 +95,10 @@ pub struct Ft4Report {
     pub bfe_mJ: Option<f64>,
     /// BFE by the thesis's eq. 3.3/3.5/3.8 (|F|, angle ω Δt cot α), mJ, for comparison.
     pub bfe_thesis_formula_mJ: Option<f64>,
+    /// The BFE's integral from the blade's work summed every step instead of the samples
+    /// every `sample_interval` (same downward intervals), mJ: free of the sampling's
+    /// noise on a force that changes within a sample interval.
+    pub bfe_step_work_mJ: Option<f64>,
     /// Energy of the upward traverse, mJ.
     pub upward_energy_mJ: Option<f64>,
     /// Specific Energy = upward energy / bed mass, mJ/g.
@@ -206,6 +213,7 @@ pub fn write_report(
     let mut report = Ft4Report {
         bfe_mJ: None,
         bfe_thesis_formula_mJ: None,
+        bfe_step_work_mJ: None,
         upward_energy_mJ: None,
         se_mJ_per_g: None,
         bed_mass_g: 1e3 * bed_mass,
@@ -238,7 +246,8 @@ pub fn write_report(
     };
     let mut csv = String::from(
         "time_s,height_mm,penetration_mm,axial_force_N,force_x_N,force_y_N,force_z_N,force_magnitude_N,\
-         torque_mNm,omega_rad_s,energy_mJ,energy_thesis_formula_mJ,energy_gradient_mJ_per_mm,segment,cycle,kind\n",
+         torque_mNm,omega_rad_s,energy_mJ,energy_thesis_formula_mJ,energy_gradient_mJ_per_mm,segment,cycle,kind,\
+         step_work_mJ\n",
     );
     if let Some(m) = downward_test_means(samples, series.labels, series.bfe_cycle) {
         report.mean_axial_force_N = Some(m.axial_force);
@@ -259,6 +268,10 @@ pub fn write_report(
             report.bfe_mJ = Some(1e3 * traverse_energy(samples, &e, Traverse::Down)?);
             report.bfe_thesis_formula_mJ =
                 Some(1e3 * traverse_energy(samples, &et, Traverse::Down)?);
+            if series.work.len() == samples.len() {
+                let w = intervals_of_running_work(series.work);
+                report.bfe_step_work_mJ = Some(1e3 * traverse_energy(samples, &w, Traverse::Down)?);
+            }
         }
         if moved(Traverse::Up) {
             let up = traverse_energy(samples, &e, Traverse::Up)?;
@@ -277,7 +290,7 @@ pub fn write_report(
     for (k, s) in samples.iter().enumerate() {
         let label = series.labels.get(k);
         csv.push_str(&format!(
-            "{:.6},{:.4},{:.4},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{:.6},{:.6e},{:.6e},{:.6e},{},{},{:?}\n",
+            "{:.6},{:.4},{:.4},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{:.6},{:.6e},{:.6e},{:.6e},{},{},{:?},{:.6e}\n",
             s.time,
             1e3 * s.height,
             1e3 * (bed.surface - s.height),
@@ -294,6 +307,10 @@ pub fn write_report(
             label.map_or(0, |l| l.segment),
             label.map_or(1, |l| l.cycle),
             label.map_or(SegmentKind::TestDown, |l| l.kind),
+            // the running work from the first sample; NaN where it was not recorded
+            series.work.get(k).map_or(f64::NAN, |w| {
+                1e3 * (w.total() - series.work.first().map_or(0.0, |w0| w0.total()))
+            }),
         ));
     }
     write_atomic(&out.join("ft4.csv"), csv.as_bytes())?;

@@ -78,7 +78,7 @@ pub enum Ft4Error {
 }
 
 /// Energy of one sample interval, split by origin (J).
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
 pub struct IntervalEnergy {
     /// Work of the axial force (J).
     pub axial: f64,
@@ -315,6 +315,17 @@ pub fn traverse_energy(
         })
         .map(|(_, e)| e.total())
         .sum())
+}
+
+/// The interval energies between consecutive values of a running work total (J), e.g.
+/// the blade's work summed every step and read at each sample.
+pub fn intervals_of_running_work(work: &[IntervalEnergy]) -> Vec<IntervalEnergy> {
+    work.windows(2)
+        .map(|w| IntervalEnergy {
+            axial: w[1].axial - w[0].axial,
+            rotational: w[1].rotational - w[0].rotational,
+        })
+        .collect()
 }
 
 /// Basic Flowability Energy (J): physically correct energy over the downward traverse.

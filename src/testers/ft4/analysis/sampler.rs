@@ -3,7 +3,7 @@
 //! as [`Ft4Sample`]s for the energy functions, each labelled with the programme segment,
 //! its kind and the test cycle the blade was in ([`SegmentLabel`]).
 
-use super::energy::Ft4Sample;
+use super::energy::{Ft4Sample, IntervalEnergy};
 use crate::testers::ft4::programme::{Ft4Programme, SegmentKind, SegmentLabel};
 use bevy_ecs::prelude::*;
 use powdersim_systems::resources::{PhysicsSettings, SimTime};
@@ -28,6 +28,11 @@ pub struct Ft4Sampler {
     pub programme: Option<Ft4Programme>,
     /// One label per sample.
     pub labels: Vec<SegmentLabel>,
+    /// The work the blade has done on the particles since the main run started, summed
+    /// every step from its load and velocity (`−F·v` axial, `−T·ω` rotational), J.
+    pub work: IntervalEnergy,
+    /// [`Ft4Sampler::work`] at each sample.
+    pub work_at_sample: Vec<IntervalEnergy>,
 }
 
 /// The label of a sample at time `t`: from the programme, or segment 0 of cycle 1 (a
@@ -64,7 +69,18 @@ pub fn blade_sample(
     }
 }
 
-/// Records a blade sample when the interval is due.
+/// The work the blade does on the particles in one step of length `dt` under `load` at
+/// velocity `v` (J): `−F·v dt` (the translation) and `−T·ω dt` (the rotation, torque
+/// about the velocity origin), the rectangle rule on the step's power.
+pub fn step_work(v: &BodyVelocity, load: &BodyLoad, dt: f64) -> IntervalEnergy {
+    IntervalEnergy {
+        axial: -load.force.dot(v.linear) * dt,
+        rotational: -load.torque.dot(v.angular) * dt,
+    }
+}
+
+/// Adds the blade's work of the step to the running total and records a blade sample
+/// (with the total) when the interval is due.
 pub fn sample_ft4_blade(
     time: Res<SimTime>,
     physics: Res<PhysicsSettings>,
@@ -79,15 +95,23 @@ pub fn sample_ft4_blade(
         },
         &physics,
     );
+    let blade = q.iter().find(|(w, ..)| w.index == sampler.blade);
+    if let Some((_, _, v, load)) = blade {
+        let step = step_work(v, load, time.dt);
+        sampler.work.axial += step.axial;
+        sampler.work.rotational += step.rotational;
+    }
     if sampler.interval <= 0.0 || t + 0.5 * time.dt < sampler.next {
         return;
     }
     let axis = sampler.axis;
-    if let Some((_, pose, v, load)) = q.iter().find(|(w, ..)| w.index == sampler.blade) {
+    if let Some((_, pose, v, load)) = blade {
         let s = blade_sample(t, axis, pose, v, load);
         let label = sample_label(sampler.programme.as_ref(), t);
+        let work = sampler.work;
         sampler.samples.push(s);
         sampler.labels.push(label);
+        sampler.work_at_sample.push(work);
     }
     while sampler.next <= t + 0.5 * time.dt {
         sampler.next += sampler.interval;
@@ -97,6 +121,31 @@ pub fn sample_ft4_blade(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn step_work_is_positive_when_the_powder_resists_and_splits_by_origin() {
+        // going down at 8.7 mm/s against 2 N up, turning at 8.5 rad/s against 3 mN·m
+        let v = BodyVelocity {
+            linear: Vec3::new(0.0, 0.0, -0.0087),
+            angular: Vec3::new(0.0, 0.0, 8.5),
+            origin: Vec3::ZERO,
+        };
+        let load = BodyLoad {
+            force: Vec3::new(0.1, 0.0, 2.0),
+            torque: Vec3::new(0.0, 0.0, -0.003),
+            power: 0.0,
+        };
+        let w = step_work(&v, &load, 1e-6);
+        assert!((w.axial - 2.0 * 0.0087 * 1e-6).abs() < 1e-18, "{w:?}");
+        assert!((w.rotational - 0.003 * 8.5 * 1e-6).abs() < 1e-18, "{w:?}");
+        // a powder that pushes the blade along gets work back: negative
+        let along = BodyLoad {
+            force: -load.force,
+            torque: -load.torque,
+            power: 0.0,
+        };
+        assert!(step_work(&v, &along, 1e-6).total() < 0.0);
+    }
 
     #[test]
     fn resisting_signs() {
