@@ -122,9 +122,9 @@ pub fn sample_ft4_blade(
 mod tests {
     use super::*;
 
-    #[test]
-    fn step_work_is_positive_when_the_powder_resists_and_splits_by_origin() {
-        // going down at 8.7 mm/s against 2 N up, turning at 8.5 rad/s against 3 mN·m
+    /// A blade going down at 8.7 mm/s and turning +z at 8.5 rad/s, and a powder that
+    /// pushes it up with 2 N (and 0.1 N sideways) and brakes it with 3 mN·m.
+    fn descending_blade_and_resisting_load() -> (BodyVelocity, BodyLoad) {
         let v = BodyVelocity {
             linear: Vec3::new(0.0, 0.0, -0.0087),
             angular: Vec3::new(0.0, 0.0, 8.5),
@@ -135,6 +135,12 @@ mod tests {
             torque: Vec3::new(0.0, 0.0, -0.003),
             power: 0.0,
         };
+        (v, load)
+    }
+
+    #[test]
+    fn step_work_is_positive_when_the_powder_resists_and_splits_by_origin() {
+        let (v, load) = descending_blade_and_resisting_load();
         let w = step_work(&v, &load, 1e-6);
         assert!((w.axial - 2.0 * 0.0087 * 1e-6).abs() < 1e-18, "{w:?}");
         assert!((w.rotational - 0.003 * 8.5 * 1e-6).abs() < 1e-18, "{w:?}");
@@ -154,16 +160,7 @@ mod tests {
             translation: Vec3::new(0.0, 0.0, 0.03),
             ..Default::default()
         };
-        let v = BodyVelocity {
-            linear: Vec3::new(0.0, 0.0, -0.0087),
-            angular: Vec3::new(0.0, 0.0, 8.5),
-            origin: Vec3::ZERO,
-        };
-        let load = BodyLoad {
-            force: Vec3::new(0.1, 0.0, 2.0),
-            torque: Vec3::new(0.0, 0.0, -0.003),
-            power: 0.0,
-        };
+        let (v, load) = descending_blade_and_resisting_load();
         let s = blade_sample(1.0, Vec3::Z, &pose, &v, &load);
         assert_eq!(
             (s.height, s.axial_force, s.torque, s.omega),
