@@ -143,3 +143,78 @@ fn restart_continues_bit_identically() {
         assert_eq!(states(&mut sim), straight, "{integ:?}");
     }
 }
+
+/// Particle ids and slots in the order the ECS table iterates them.
+fn table_order(sim: &mut powdersim::run::Simulation) -> Vec<(u64, u32)> {
+    use powdersim::systems::components::{Particle, Slot};
+    let w = sim.world();
+    w.query::<(&Particle, &Slot)>()
+        .iter(w)
+        .map(|(p, s)| (p.id, s.0))
+        .collect()
+}
+
+/// Steps of [`bed`] over which the particles land and pile up, so the lists are
+/// rebuilt and the slots change.
+const REORDERING_STEPS: usize = 20_000;
+
+/// After list builds the ECS table holds the particles in store-slot order (so the
+/// per-step passes over the ECS walk the store in order), though they were spawned in
+/// another order.
+#[test]
+fn the_ecs_table_follows_the_store_after_a_build() {
+    let mut sim = simulation(bed(Integrator::Verlet));
+    for _ in 0..REORDERING_STEPS {
+        sim.step();
+    }
+    let order = table_order(&mut sim);
+    assert!(
+        order.iter().enumerate().all(|(k, &(_, s))| s as usize == k),
+        "table rows are not in slot order"
+    );
+    assert!(
+        order.windows(2).any(|w| w[0].0 > w[1].0),
+        "the spawn (id) order must differ from the cell order, or the test shows nothing"
+    );
+}
+
+/// A component a plugin puts on particles is not among those the reordering moves:
+/// then the table keeps its order, and each particle keeps its own component.
+#[test]
+fn particles_with_a_plugin_component_are_not_reordered() {
+    #[derive(bevy_ecs::component::Component)]
+    struct Tag(u64);
+    let mut sim = simulation(bed(Integrator::Verlet));
+    let before = table_order(&mut sim);
+    {
+        let w = sim.world();
+        let tagged: Vec<(bevy_ecs::entity::Entity, u64)> = w
+            .query::<(
+                bevy_ecs::entity::Entity,
+                &powdersim::systems::components::Particle,
+            )>()
+            .iter(w)
+            .map(|(e, p)| (e, p.id))
+            .collect();
+        for (e, id) in tagged {
+            w.entity_mut(e).insert(Tag(id));
+        }
+    }
+    for _ in 0..REORDERING_STEPS {
+        sim.step();
+    }
+    {
+        let w = sim.world();
+        let mut q = w.query::<(&powdersim::systems::components::Particle, &Tag)>();
+        for (p, t) in q.iter(w) {
+            assert_eq!(p.id, t.0, "a tag moved to another particle");
+        }
+    }
+    let after = table_order(&mut sim);
+    let ids = |o: &[(u64, u32)]| o.iter().map(|x| x.0).collect::<Vec<_>>();
+    assert_eq!(ids(&after), ids(&before), "the tagged table was reordered");
+    assert!(
+        after.iter().enumerate().any(|(k, &(_, s))| s as usize != k),
+        "the slots must have changed, or the test shows nothing"
+    );
+}

@@ -7,6 +7,7 @@ use powdersim_systems::contact::system::{
     gather_contact_forces, write_back_body_loads, write_back_forces_when_priming,
 };
 use powdersim_systems::material::{compile_materials, PairTable};
+use powdersim_systems::neighbour::order::order_particles_as_store;
 use powdersim_systems::neighbour::system::{
     refresh_store_and_lists, refresh_wall_store, reset_wall_motion, ContactLists,
 };
@@ -66,6 +67,7 @@ impl Plugin for CorePlugin {
                     compile_materials,
                     refresh_wall_store,
                     refresh_store_and_lists,
+                    order_particles_as_store,
                     reset_wall_motion,
                 )
                     .chain()

@@ -4,6 +4,7 @@
 
 pub mod grid;
 pub mod list;
+pub mod order;
 pub mod refresh;
 pub mod walls;
 
