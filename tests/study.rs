@@ -324,7 +324,7 @@ fn every_study_file_loads_and_plans() {
         vec![
             ("study_collision.ron".to_string(), 12),
             ("study_ft4_quick.ron".to_string(), 20),
-            ("study_ft4_quick_converged.ron".to_string(), 21),
+            ("study_ft4_quick_converged.ron".to_string(), 25),
             ("study_ft4_quick_gap.ron".to_string(), 7),
             ("study_ft4_quick_main.ron".to_string(), 5),
             ("study_ft4_rolling_quick.ron".to_string(), 8),
