@@ -4,8 +4,9 @@
 //!
 //! The passes that run over the ECS every step (the store refresh, the integrators)
 //! then read and write the store at ascending slots instead of at random ones. Without
-//! this the table keeps its spawn order, which a fresh fill's layers make nearly
-//! spatial but which the blade's mixing turns random over a long run. The physics does
+//! this the table keeps its spawn order: a fill spawns layer by layer, shuffled within
+//! each layer, so the order follows height but is random across a layer, and the
+//! blade's mixing makes it random throughout over a long run. The physics does
 //! not depend on the table's order (the store is sorted by cell and id), and a run
 //! restored from a restart file is spawned in slot order, so an uninterrupted run and a
 //! resumed one now hold their particles in the same order.
