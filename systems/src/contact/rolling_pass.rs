@@ -96,34 +96,51 @@ fn limit_force(s: &RollingSettings, total: f64, elastic: f64) -> f64 {
     }
 }
 
-/// Touching contacts (pairs and wall entries) of every particle.
-fn contact_counts(pairs: &PairList, walls: &WallList, n: usize) -> Vec<u32> {
+/// Touching contacts (pairs and wall entries) of every particle, at least 1, as the
+/// factor constant torque's shared cap takes. Each touching pair is counted at both its
+/// particles by a scatter over the rows (a pair is read once, in list order, where a
+/// gather over each particle's column would read it twice and at random); the rows are
+/// split into a few fixed chunks, one tally each, summed at the end: integers, so the
+/// result does not depend on the split or the thread count.
+fn contact_counts(pairs: &PairList, walls: &WallList, n: usize) -> Vec<f64> {
     let has_pairs = pairs.rows() == n;
     let has_walls = walls.row_start.len() == n + 1;
-    (0..n)
+    let chunks = rayon::current_num_threads().clamp(1, 8);
+    let rows_per_chunk = n.div_ceil(chunks).max(1);
+    let tallies: Vec<Vec<u32>> = (0..chunks)
         .into_par_iter()
-        .with_min_len(512)
-        .map(|i| {
-            let mut c = 0u32;
+        .map(|c| {
+            let mut tally = vec![0u32; n];
+            let rows = (c * rows_per_chunk).min(n)..((c + 1) * rows_per_chunk).min(n);
             if has_pairs {
-                c += pairs
-                    .row(i)
-                    .map(|k| u32::from(pairs.touching[k]))
-                    .sum::<u32>();
-                let col = pairs.col_start[i] as usize..pairs.col_start[i + 1] as usize;
-                c += pairs.col_pair[col]
-                    .iter()
-                    .map(|&k| u32::from(pairs.touching[k as usize]))
-                    .sum::<u32>();
+                for i in rows.clone() {
+                    let row = pairs.row(i);
+                    let mut own = 0u32;
+                    for (&j, &touches) in
+                        pairs.partner[row.clone()].iter().zip(&pairs.touching[row])
+                    {
+                        let t = u32::from(touches);
+                        own += t;
+                        tally[j as usize] += t;
+                    }
+                    tally[i] += own;
+                }
             }
             if has_walls {
-                c += walls
-                    .row(i)
-                    .map(|k| u32::from(walls.touching(k)))
-                    .sum::<u32>();
+                for i in rows {
+                    tally[i] += walls
+                        .row(i)
+                        .map(|k| u32::from(walls.touching(k)))
+                        .sum::<u32>();
+                }
             }
-            c
+            tally
         })
+        .collect();
+    (0..n)
+        .into_par_iter()
+        .with_min_len(1024)
+        .map(|i| f64::from(tallies.iter().map(|t| t[i]).sum::<u32>().max(1)))
         .collect()
 }
 
@@ -148,7 +165,7 @@ pub fn rolling_pass(
         RollingModel::ConstantTorque => contact_counts(pairs, walls_list, n),
         RollingModel::Epsd(_) => Vec::new(),
     };
-    let count = |i: usize| counts.get(i).map_or(1.0, |&c| f64::from(c.max(1)));
+    let count = |i: usize| counts.get(i).copied().unwrap_or(1.0);
     let side =
         |i: usize| side_rolling_inertia(store.inv_mass[i], store.inv_inertia[i], store.radius[i]);
     if !pairs_done {
