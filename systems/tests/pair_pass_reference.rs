@@ -200,19 +200,41 @@ fn pair_pass_and_gather_match_brute_force_and_row_sums_are_exact() {
 /// carry-over is one code for both, are in tests/determinism.rs).
 #[test]
 fn fused_epsd_couples_equal_the_rolling_pass_bit_for_bit() {
-    fused_epsd_against_rolling_pass(false);
+    fused_against_rolling_pass(false, Epsd);
 }
 
 /// The same under Hertz–Mindlin: both paths take each pair's secant stiffness.
 #[test]
 fn fused_epsd_couples_equal_the_rolling_pass_under_hertz_mindlin() {
-    fused_epsd_against_rolling_pass(true);
+    fused_against_rolling_pass(true, Epsd);
 }
 
-fn fused_epsd_against_rolling_pass(hertz: bool) {
+/// Constant torque in the pair pass (driving spin and limit, no cohesion) and the
+/// rolling pass's cap on them give the couples of the separate rolling pass, bit for bit.
+#[test]
+fn fused_constant_torque_couples_equal_the_rolling_pass_bit_for_bit() {
+    fused_against_rolling_pass(false, ConstantTorque);
+}
+
+/// The same under Hertz–Mindlin (the elastic normal force of the limit from the secant
+/// stiffness).
+#[test]
+fn fused_constant_torque_couples_equal_the_rolling_pass_under_hertz_mindlin() {
+    fused_against_rolling_pass(true, ConstantTorque);
+}
+
+/// Which rolling model [`fused_against_rolling_pass`] runs.
+#[derive(Clone, Copy, PartialEq)]
+enum Model {
+    Epsd,
+    ConstantTorque,
+}
+use Model::*;
+
+fn fused_against_rolling_pass(hertz: bool, model: Model) {
     use powdersim_systems::contact::pair_pass::pair_pass_with_rolling;
     use powdersim_systems::contact::rolling_pass::{pairs_in_lsd_pass, rolling_pass};
-    use powdersim_systems::resources::{RollingModel, RollingSettings};
+    use powdersim_systems::resources::{RollingModel, RollingNormalForce, RollingSettings};
     use powdersim_systems::walls::WallStore;
     let mut rng = ChaCha8Rng::seed_from_u64(11);
     let rolling = |mu_r| MaterialProps {
@@ -232,13 +254,22 @@ fn fused_epsd_against_rolling_pass(hertz: bool) {
         *w *= 30.0;
     }
     let settings = RollingSettings {
-        model: RollingModel::Epsd(Default::default()),
+        model: match model {
+            Epsd => RollingModel::Epsd(Default::default()),
+            ConstantTorque => RollingModel::ConstantTorque,
+        },
         hertz,
+        // under Hertz–Mindlin the limit's elastic force takes the secant stiffness
+        normal_force: if hertz {
+            RollingNormalForce::Elastic
+        } else {
+            RollingNormalForce::Total
+        },
         ..Default::default()
     };
     assert!(pairs_in_lsd_pass(Some(&settings), false));
     assert!(!pairs_in_lsd_pass(Some(&settings), true));
-    assert!(!pairs_in_lsd_pass(Some(&RollingSettings::default()), false));
+    assert!(!pairs_in_lsd_pass(None, false));
     let mut separate = build_list(&s, &grid, &table, skin);
     let mut fused = separate.clone();
     let (mut walls_a, mut walls_b) = (WallList::default(), WallList::default());
@@ -249,7 +280,7 @@ fn fused_epsd_against_rolling_pass(hertz: bool) {
         row_sums: true,
         hertz,
     };
-    let (mut saturated, mut wound) = (0, 0);
+    let (mut saturated, mut wound, mut acting) = (0, 0, 0);
     for step in 0..8 {
         s.sync_spheres();
         pair_pass(&s, &mut separate, &table, opt);
@@ -285,8 +316,11 @@ fn fused_epsd_against_rolling_pass(hertz: bool) {
         );
         for k in 0..fused.len() {
             if fused.touching[k] {
-                wound += usize::from(fused.rolling_spring[k] != Vec3::ZERO);
-                saturated += usize::from(fused.couple[k] == fused.rolling_spring[k]);
+                acting += usize::from(fused.couple[k] != Vec3::ZERO);
+                if model == Epsd {
+                    wound += usize::from(fused.rolling_spring[k] != Vec3::ZERO);
+                    saturated += usize::from(fused.couple[k] == fused.rolling_spring[k]);
+                }
             } else {
                 assert_eq!(
                     fused.couple[k],
@@ -302,8 +336,11 @@ fn fused_epsd_against_rolling_pass(hertz: bool) {
             s.omega[i] = w * 0.9 + Vec3::new(w.y, w.z, w.x) * 0.1;
         }
     }
-    assert!(
-        wound > 1000 && saturated > 100,
-        "too few wound ({wound}) or saturated ({saturated}) springs to test"
-    );
+    match model {
+        Epsd => assert!(
+            wound > 1000 && saturated > 100,
+            "too few wound ({wound}) or saturated ({saturated}) springs to test"
+        ),
+        ConstantTorque => assert!(acting > 1000, "too few couples ({acting}) to test"),
+    }
 }

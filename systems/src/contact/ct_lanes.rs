@@ -3,7 +3,7 @@
 //! rolling pass; bit for bit the scalar path (see [`super::rolling_lanes`]; tested below).
 
 use super::lanes::V3x4;
-use super::rolling_lanes::{rolling_frame, RollingPairLanes};
+use super::rolling_lanes::{rolling_frame, RollingFrame, RollingPairLanes};
 use crate::resources::RollingNormalForce;
 use wide::f64x4;
 
@@ -17,22 +17,46 @@ pub fn ct_pair_lanes(
     include_twist: bool,
     dt: f64,
 ) -> V3x4 {
+    let f = rolling_frame(c, normal_force, include_twist);
+    ct_cap_lanes(f.w, ct_limit(&f), count, c.inv_inertia, dt)
+}
+
+/// The limit of a frame as [`ct_cap_lanes`] takes it: zero where the centres coincide
+/// (no couple there), so that the frame's `apart` need not be kept beside it.
+#[inline]
+pub fn ct_limit(f: &RollingFrame) -> f64x4 {
+    f.apart.select(f.limit, f64x4::ZERO)
+}
+
+/// The second half of [`ct_pair_lanes`], for a frame found before the counts were known
+/// (the pair pass leaves the driving spin `w` and [`ct_limit`] of each touching pair; the
+/// rolling pass caps them once every particle's touching contacts are counted): the
+/// couples on i of four pairs whose particles have `count` touching contacts and inverse
+/// moments of inertia `inv_inertia`; zero where the pair does not spin relative to each
+/// other, where the limit is zero, or for `dt` 0.
+#[inline]
+pub fn ct_cap_lanes(
+    w: V3x4,
+    limit: f64x4,
+    count: [f64x4; 2],
+    inv_inertia: [f64x4; 2],
+    dt: f64,
+) -> V3x4 {
     let zero = f64x4::ZERO;
     if dt <= 0.0 {
         return V3x4::splat(zero);
     }
-    let f = rolling_frame(c, normal_force, include_twist);
-    let shared = count[0] * c.inv_inertia[0] + count[1] * c.inv_inertia[1];
-    let w2 = f.w.dot(f.w);
+    let shared = count[0] * inv_inertia[0] + count[1] * inv_inertia[1];
+    let w2 = w.dot(w);
     let length = w2.sqrt();
     let stop = length / (f64x4::splat(dt) * shared);
-    let magnitude = -(f.limit.min(stop));
+    let magnitude = -(limit.min(stop));
     let couple = V3x4 {
-        x: magnitude * (f.w.x / length),
-        y: magnitude * (f.w.y / length),
-        z: magnitude * (f.w.z / length),
+        x: magnitude * (w.x / length),
+        y: magnitude * (w.y / length),
+        z: magnitude * (w.z / length),
     };
-    let acts = f.apart & w2.simd_gt(zero) & f.limit.simd_gt(zero);
+    let acts = w2.simd_gt(zero) & limit.simd_gt(zero);
     V3x4::select(acts, couple, V3x4::splat(zero))
 }
 
@@ -47,7 +71,7 @@ mod tests {
     use rand::{Rng, SeedableRng};
     use rand_chacha::ChaCha8Rng;
 
-    /// The scalar path of `touching_pair_couple` for constant torque.
+    /// The scalar path of a touching pair's couple for constant torque.
     fn scalar(p: &Pair, count: [f64; 2], nf: RollingNormalForce, twist: bool, dt: f64) -> Vec3 {
         let dist = p.d.length();
         if dist == 0.0 {

@@ -100,7 +100,7 @@ mod tests {
     use rand::SeedableRng;
     use rand_chacha::ChaCha8Rng;
 
-    /// The scalar path of `touching_pair_couple` for the EPSD model.
+    /// The scalar path of a touching pair's couple for the EPSD model.
     fn scalar(
         p: &Pair,
         spring: Vec3,

@@ -3,15 +3,20 @@
 //! queues what touches; then the contact law on the queue four pairs at a time
 //! ([`super::lanes`]). The results equal the scalar law's bit for bit.
 //!
-//! With the EPSD rolling model and no cohesion ([`pairs_in_lsd_pass`](super::rolling_pass::pairs_in_lsd_pass)) the pass also
-//! gives each touching pair its rolling couple, by the same function and with the same
-//! inputs as the rolling pass would (bit for bit), while the pair is in cache.
+//! With rolling resistance and no cohesion ([`pairs_in_lsd_pass`](super::rolling_pass::pairs_in_lsd_pass))
+//! the pass also does each touching pair's rolling part while the pair is in cache, by
+//! the same functions and with the same inputs as the rolling pass would (bit for bit):
+//! under EPSD the whole couple and spring; under constant torque the driving spin and
+//! the limit (left in `couple` and `rolling_limit`), since the cap needs every
+//! particle's count of touching contacts, walls included, which the rolling pass then
+//! applies ([`ct_cap_lanes`](super::ct_lanes::ct_cap_lanes)).
 
+use super::ct_lanes::ct_limit;
 use super::epsd_lanes::epsd_pair_lanes;
 use super::lanes::{lsd_pair_lanes, PairLanes, V3x4, LANES};
 use super::pass::LsdOptions;
-use super::rolling_lanes::RollingPairLanes;
-use super::rolling_pass::{prepare_pair_arrays, touching_pair_couple};
+use super::rolling_lanes::{rolling_frame, RollingPairLanes};
+use super::rolling_pass::prepare_pair_arrays;
 use crate::material::{PairParams, PairTable};
 use crate::neighbour::list::{PairList, PairResult};
 use crate::resources::{RollingModel, RollingSettings};
@@ -86,11 +91,13 @@ pub fn pair_pass_with_rolling(
         list.touching.len(),
     ]
     .into_iter()
-    .chain(
-        rolling
-            .iter()
-            .flat_map(|_| [list.couple.len(), list.rolling_spring.len()]),
-    )
+    .chain(rolling.iter().flat_map(|s| {
+        let second = match s.model {
+            RollingModel::Epsd(_) => list.rolling_spring.len(),
+            RollingModel::ConstantTorque => list.rolling_limit.len(),
+        };
+        [list.couple.len(), second]
+    }))
     .min()
     .unwrap_or(0);
     assert!(
@@ -114,6 +121,7 @@ pub fn pair_pass_with_rolling(
             settings,
             couple: DisjointSlice::new(&mut list.couple),
             spring: DisjointSlice::new(&mut list.rolling_spring),
+            limit: DisjointSlice::new(&mut list.rolling_limit),
         }),
         opt,
     };
@@ -160,7 +168,9 @@ pub fn pair_pass_with_rolling(
                                 ctx.result.write_unchecked(k, PairResult::default());
                                 if let Some(r) = &ctx.rolling {
                                     r.couple.write_unchecked(k, Vec3::ZERO);
-                                    r.spring.write_unchecked(k, Vec3::ZERO);
+                                    if matches!(r.settings.model, RollingModel::Epsd(_)) {
+                                        r.spring.write_unchecked(k, Vec3::ZERO);
+                                    }
                                 }
                             }
                         }
@@ -199,9 +209,21 @@ struct LaneContext<'a> {
 /// What the pair pass writes for the rolling couples.
 struct LaneRolling<'a> {
     settings: RollingSettings,
+    /// The couples (EPSD), or the driving spins (constant torque).
     couple: DisjointSlice<'a, Vec3>,
-    /// The EPSD springs (a slice as long as the list: [`prepare_pair_arrays`]).
+    /// The EPSD springs (a slice as long as the list under EPSD, empty otherwise:
+    /// [`prepare_pair_arrays`]).
     spring: DisjointSlice<'a, Vec3>,
+    /// Constant torque's limits (as long as the list under constant torque, else empty).
+    limit: DisjointSlice<'a, f64>,
+}
+
+/// The rolling part of four pairs' lane results.
+enum RollingLanesOut {
+    /// EPSD: the couples and the advanced springs.
+    Couples([Vec3; LANES], [Vec3; LANES]),
+    /// Constant torque: the driving spins and limits, capped later by the rolling pass.
+    Frames([Vec3; LANES], [f64; LANES]),
 }
 
 impl LaneContext<'_> {
@@ -235,7 +257,7 @@ impl LaneContext<'_> {
             max_ratio = max_ratio.max(out.overlap_ratio.reduce_max());
             // SAFETY: the caller's contract.
             let rolling = self.rolling.as_ref().map(|roll| unsafe {
-                self.epsd_lanes(roll, &input, (&lanes, &js, &params), out.normal_force)
+                self.rolling_lanes(roll, &input, (&lanes, &js, &params), out.normal_force)
             });
             for (l, &(k, i)) in lanes.iter().enumerate().take(group.len()) {
                 let r = PairResult {
@@ -254,9 +276,16 @@ impl LaneContext<'_> {
                     }
                     self.spring.write_unchecked(k, spring[l]);
                     self.result.write_unchecked(k, r);
-                    if let (Some(roll), Some((couple, spring))) = (&self.rolling, &rolling) {
-                        roll.couple.write_unchecked(k, couple[l]);
-                        roll.spring.write_unchecked(k, spring[l]);
+                    match (&self.rolling, &rolling) {
+                        (Some(roll), Some(RollingLanesOut::Couples(couple, spring))) => {
+                            roll.couple.write_unchecked(k, couple[l]);
+                            roll.spring.write_unchecked(k, spring[l]);
+                        }
+                        (Some(roll), Some(RollingLanesOut::Frames(w, limit))) => {
+                            roll.couple.write_unchecked(k, w[l]);
+                            roll.limit.write_unchecked(k, limit[l]);
+                        }
+                        _ => {}
                     }
                 }
             }
@@ -264,12 +293,12 @@ impl LaneContext<'_> {
         max_ratio
     }
 
-    /// The rolling couples and springs of four pairs whose LSD lanes gave `normal_force`
-    /// (the EPSD model four at a time; any other model pair by pair, as the rolling pass).
+    /// The rolling part of four pairs whose LSD lanes gave `normal_force`: EPSD's couples
+    /// and springs, or constant torque's driving spins and limits.
     ///
     /// # Safety
     /// As [`LaneContext::run`]: the springs belong to the task's rows.
-    unsafe fn epsd_lanes(
+    unsafe fn rolling_lanes(
         &self,
         roll: &LaneRolling,
         input: &PairLanes,
@@ -279,33 +308,12 @@ impl LaneContext<'_> {
             &[&PairParams; LANES],
         ),
         normal_force: f64x4,
-    ) -> ([Vec3; LANES], [Vec3; LANES]) {
+    ) -> RollingLanesOut {
         let s = self.store;
         // SAFETY: the caller's contract; rows i, partners j and pairs k in bounds (checked
         // in pair_pass_with_rolling and the candidate loop).
-        let spring = |l: usize| unsafe { *roll.spring.get_mut_unchecked(lanes[l].0) };
         let inv_inertia = |i: usize| unsafe { *s.inv_inertia.get_unchecked(i) };
         let inv_mass = |i: usize| unsafe { *s.inv_mass.get_unchecked(i) };
-        let RollingModel::Epsd(e) = roll.settings.model else {
-            let nf = normal_force.to_array();
-            let mut out = ([Vec3::ZERO; LANES], [Vec3::ZERO; LANES]);
-            for l in 0..LANES {
-                let mut sp = spring(l);
-                out.0[l] = touching_pair_couple(
-                    s,
-                    params[l],
-                    &roll.settings,
-                    (lanes[l].1, js[l]),
-                    (nf[l], 0.0),
-                    (1.0, 1.0),
-                    &mut sp,
-                    self.opt.spring_dt,
-                )
-                .unwrap_or(Vec3::ZERO);
-                out.1[l] = sp;
-            }
-            return out;
-        };
         let lanes_in = RollingPairLanes {
             d: input.d,
             wi: input.wi,
@@ -328,16 +336,23 @@ impl LaneContext<'_> {
             cohesion: f64x4::ZERO,
             normal_force,
         };
+        let (nf, twist) = (roll.settings.normal_force, roll.settings.include_twist);
+        let RollingModel::Epsd(e) = roll.settings.model else {
+            let f = rolling_frame(&lanes_in, nf, twist);
+            return RollingLanesOut::Frames(f.w.to_vecs(), ct_limit(&f).to_array());
+        };
+        // SAFETY: as above; under EPSD the springs are as long as the list.
+        let spring = |l: usize| unsafe { *roll.spring.get_mut_unchecked(lanes[l].0) };
         let inv_mass = [num4(|l| inv_mass(lanes[l].1)), num4(|l| inv_mass(js[l]))];
         let out = epsd_pair_lanes(
             &lanes_in,
             (inv_mass, vec4(spring)),
             &e,
-            roll.settings.normal_force,
-            roll.settings.include_twist,
+            nf,
+            twist,
             self.opt.spring_dt,
         );
-        (out.couple.to_vecs(), out.spring.to_vecs())
+        RollingLanesOut::Couples(out.couple.to_vecs(), out.spring.to_vecs())
     }
 
     /// Packs the inputs of four `(pair, row)` entries; also gives each lane's partner j

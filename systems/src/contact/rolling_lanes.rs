@@ -1,8 +1,9 @@
 //! What the rolling couples of four touching pairs share, for the four-lane forms of the
 //! constant-torque ([`super::ct_lanes`]) and EPSD ([`super::epsd_lanes`]) laws: the
 //! pairs' inputs and their contact frame (normal, driving spin, limit). Each lane does the
-//! operations of the scalar path ([`super::rolling_pass::touching_pair_couple`]) in the
-//! same order without fused multiply–adds, so the results are bit for bit the scalar ones.
+//! operations of the scalar path (the rolling pass's per-contact law, written out pair by
+//! pair in the tests of both modules) in the same order without fused multiply–adds, so
+//! the results are bit for bit the scalar ones.
 
 use super::lanes::V3x4;
 use crate::resources::RollingNormalForce;

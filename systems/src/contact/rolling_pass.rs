@@ -12,15 +12,14 @@
 //!
 //! [`WallHistory::rolling`]: crate::neighbour::walls::WallHistory::rolling
 
-use super::ct_lanes::ct_pair_lanes;
+use super::ct_lanes::{ct_cap_lanes, ct_pair_lanes};
 use super::epsd::{
-    driving_spin, epsd_couple, reduced_rolling_inertia, rolling_damping, rolling_stiffness,
-    side_rolling_inertia, EpsdLaw,
+    driving_spin, epsd_couple, rolling_damping, rolling_stiffness, side_rolling_inertia, EpsdLaw,
 };
 use super::epsd_lanes::epsd_pair_lanes;
 use super::lanes::LANES;
 use super::pair_pass::{num4, vec4};
-use super::rolling::{reduced_radius, rolling_couple, secant_kn, wall_secant_kn};
+use super::rolling::{rolling_couple, wall_secant_kn};
 use super::rolling_lanes::RollingPairLanes;
 use crate::material::{PairParams, PairTable};
 use crate::neighbour::list::PairList;
@@ -168,8 +167,10 @@ pub fn rolling_pass(
     let count = |i: usize| counts.get(i).copied().unwrap_or(1.0);
     let side =
         |i: usize| side_rolling_inertia(store.inv_mass[i], store.inv_inertia[i], store.radius[i]);
-    if !pairs_done {
-        pair_couples(store, pairs, table, settings, dt, &count);
+    match (pairs_done, settings.model) {
+        (false, _) => pair_couples(store, pairs, table, settings, dt, &count),
+        (true, RollingModel::ConstantTorque) => cap_pair_couples(store, pairs, dt, &count),
+        (true, RollingModel::Epsd(_)) => {}
     }
     let has_cohesion = walls_list.cohesion.len() == walls_list.len();
     let WallList {
@@ -219,73 +220,41 @@ pub fn rolling_pass(
         });
 }
 
-/// Allocates (zeroed) the pairs' couples and, under EPSD, their rolling springs when the
-/// list was rebuilt without them (and drops springs the model does not use).
+/// Allocates (zeroed) the pairs' couples and, under EPSD, their rolling springs (under
+/// constant torque, their limits) when the list was rebuilt without them, and drops the
+/// array the model does not use.
 pub(crate) fn prepare_pair_arrays(pairs: &mut PairList, settings: &RollingSettings) {
     if pairs.couple.len() != pairs.len() {
         pairs.enable_couples();
     }
-    if !matches!(settings.model, RollingModel::Epsd(_)) {
-        pairs.rolling_spring.clear();
-    } else if pairs.rolling_spring.len() != pairs.len() {
-        pairs.rolling_spring = vec![Vec3::ZERO; pairs.len()];
+    match settings.model {
+        RollingModel::Epsd(_) => {
+            pairs.rolling_limit.clear();
+            if pairs.rolling_spring.len() != pairs.len() {
+                pairs.rolling_spring = vec![Vec3::ZERO; pairs.len()];
+            }
+        }
+        RollingModel::ConstantTorque => {
+            pairs.rolling_spring.clear();
+            if pairs.rolling_limit.len() != pairs.len() {
+                pairs.rolling_limit = vec![0.0; pairs.len()];
+            }
+        }
     }
 }
 
-/// Whether the pair pass computes the pairs' rolling couples itself (the EPSD model
-/// without cohesion: a pair's couple then needs nothing that a later pass writes), so
-/// that [`rolling_pass`] does only the wall entries. Both systems ask this one rule.
+/// Whether the pair pass does the pairs' rolling part itself (any rolling model without
+/// cohesion: a pair's couple then needs nothing that a later pass writes, except
+/// constant torque's counts of touching contacts), so that [`rolling_pass`] does only the
+/// wall entries and, under constant torque, the pairs' cap ([`cap_pair_couples`]). Both
+/// systems ask this one rule.
 pub fn pairs_in_lsd_pass(settings: Option<&RollingSettings>, cohesion: bool) -> bool {
-    !cohesion && settings.is_some_and(|s| matches!(s.model, RollingModel::Epsd(_)))
-}
-
-/// The couple on i of the touching pair `(i, j)` by the run's model, advancing `spring`
-/// under EPSD; `forces` are the pair's normal force of the step and cohesive pull,
-/// `counts` the touching contacts of i and j (constant torque's shared cap). None when
-/// the centres coincide (no normal: no couple, the spring kept).
-#[allow(clippy::too_many_arguments)]
-#[inline]
-pub(crate) fn touching_pair_couple(
-    store: &ParticleStore,
-    p: &PairParams,
-    settings: &RollingSettings,
-    (i, j): (usize, usize),
-    (normal_force, fc): (f64, f64),
-    (count_i, count_j): (f64, f64),
-    spring: &mut Vec3,
-    dt: f64,
-) -> Option<Vec3> {
-    let d = store.pos[j] - store.pos[i];
-    let dist = d.length();
-    if dist == 0.0 {
-        return None;
-    }
-    let (ri, rj) = (store.radius[i], store.radius[j]);
-    let r_star = reduced_radius(ri, rj);
-    let kn = secant_kn(
-        kn_or_factor(p, settings.hertz),
-        settings.hertz,
-        ri,
-        rj,
-        dist,
-    );
-    let fnorm = limit_force(settings, normal_force, kn * (ri + rj - dist));
-    let side =
-        |i: usize| side_rolling_inertia(store.inv_mass[i], store.inv_inertia[i], store.radius[i]);
-    let c = RollingContact {
-        n: d / dist,
-        rel_spin: store.omega[i] - store.omega[j],
-        r_star,
-        limit: r_star * (p.mu_r * fnorm + p.muc_r * fc),
-        shared_inv_inertia: count_i * store.inv_inertia[i] + count_j * store.inv_inertia[j],
-        rolling_inertia: reduced_rolling_inertia(side(i), side(j)),
-        kn,
-    };
-    Some(contact_couple(settings, p, &c, spring, dt))
+    !cohesion && settings.is_some()
 }
 
 /// The pair half of [`rolling_pass`], four touching pairs at a time
-/// ([`super::ct_lanes`], [`super::epsd_lanes`]; bit for bit [`touching_pair_couple`]).
+/// ([`super::ct_lanes`], [`super::epsd_lanes`]; bit for bit the scalar law of
+/// [`contact_couple`] on the pair's frame, as their tests write it out).
 /// `count(i)` is i's touching contacts (constant torque's shared cap).
 fn pair_couples(
     store: &ParticleStore,
@@ -339,6 +308,83 @@ fn pair_couples(
             }
             // SAFETY: as above.
             unsafe { lanes.run(&queue[..queued]) };
+        });
+}
+
+/// Constant torque's pairs when the pair pass has left each touching pair's driving spin
+/// in `couple` and its limit in `rolling_limit` ([`pairs_in_lsd_pass`]): the cap, now
+/// that `count(i)` (i's touching contacts) is known, four touching pairs at a time
+/// ([`ct_cap_lanes`], the second half of [`ct_pair_lanes`]: bit for bit the couples
+/// [`pair_couples`] gives); separated pairs get a zero couple.
+fn cap_pair_couples(
+    store: &ParticleStore,
+    pairs: &mut PairList,
+    dt: f64,
+    count: &(impl Fn(usize) -> f64 + Sync),
+) {
+    let rows = pairs.rows();
+    let PairList {
+        row_start,
+        partner,
+        touching,
+        couple,
+        rolling_limit,
+        ..
+    } = pairs;
+    let (row_start, partner, touching, limit) =
+        (&*row_start, &*partner, &*touching, &*rolling_limit);
+    let pairs_end = row_start.last().map_or(0, |&e| e as usize);
+    assert!(
+        couple.len() >= pairs_end && limit.len() >= pairs_end && touching.len() >= pairs_end,
+        "the pair list's couples or limits are shorter than its rows"
+    );
+    let inv_inertia = &store.inv_inertia;
+    let couple = DisjointSlice::new(couple);
+    (0..rows.div_ceil(ROWS_PER_TASK))
+        .into_par_iter()
+        .for_each(|t| {
+            let mut queue = [(0u32, 0u32); QUEUE];
+            let mut queued = 0;
+            let run = |queue: &[(u32, u32)]| {
+                for group in queue.chunks(LANES) {
+                    // a short last group repeats its first entry in the spare lanes
+                    let entry = |l: usize| group.get(l).copied().unwrap_or(group[0]);
+                    let ks: [usize; LANES] = std::array::from_fn(|l| entry(l).0 as usize);
+                    let is: [usize; LANES] = std::array::from_fn(|l| entry(l).1 as usize);
+                    let js: [usize; LANES] = std::array::from_fn(|l| partner[ks[l]] as usize);
+                    // SAFETY: pairs k of this task's rows (read before this task writes
+                    // them below), in bounds by the check above.
+                    let w = vec4(|l| unsafe { *couple.get_mut_unchecked(ks[l]) });
+                    let capped = ct_cap_lanes(
+                        w,
+                        num4(|l| limit[ks[l]]),
+                        [num4(|l| count(is[l])), num4(|l| count(js[l]))],
+                        [num4(|l| inv_inertia[is[l]]), num4(|l| inv_inertia[js[l]])],
+                        dt,
+                    )
+                    .to_vecs();
+                    for (l, &k) in ks.iter().enumerate().take(group.len()) {
+                        // SAFETY: pair k belongs to a row of this task; in bounds.
+                        unsafe { couple.write_unchecked(k, capped[l]) };
+                    }
+                }
+            };
+            for i in t * ROWS_PER_TASK..((t + 1) * ROWS_PER_TASK).min(rows) {
+                let row = row_start[i] as usize..row_start[i + 1] as usize;
+                for (k, &touches) in row.clone().zip(&touching[row]) {
+                    // separated pairs get zero, touching ones keep their spin for the
+                    // lanes (branch-free, as in pair_couples)
+                    // SAFETY: pair k belongs to row i, which only this task visits.
+                    unsafe { *couple.get_mut_unchecked(k) *= f64::from(u8::from(touches)) };
+                    queue[queued] = (k as u32, i as u32);
+                    queued += usize::from(touches);
+                    if queued == QUEUE {
+                        run(&queue);
+                        queued = 0;
+                    }
+                }
+            }
+            run(&queue[..queued]);
         });
 }
 

@@ -51,6 +51,11 @@ pub struct PairList {
     /// Rolling spring `Mk` of each pair (the couple on i; j gets the opposite), N·m:
     /// contact history of the EPSD rolling model (empty unless that model runs).
     pub rolling_spring: Vec<Vec3>,
+    /// Constant torque's limit `R* μr |Fn|` of each touching pair this step, N·m (zero
+    /// where the centres coincide), left by the pair pass beside the driving spin it
+    /// leaves in `couple` until the rolling pass caps them: scratch of one step, not
+    /// history (empty unless the pair pass does constant torque's pairs).
+    pub rolling_limit: Vec<f64>,
     /// Transpose: column `j` lists the pair indices where j is the partner.
     pub col_start: Vec<u32>,
     /// Pair indices, grouped by partner.
@@ -125,6 +130,7 @@ impl PairList {
             couple: Vec::new(),
             cohesion: Vec::new(),
             rolling_spring: Vec::new(),
+            rolling_limit: Vec::new(),
             col_start: Vec::new(),
             col_pair: Vec::new(),
         };
