@@ -54,6 +54,7 @@ pub fn pair_pass_with_rolling(
 ) -> f64 {
     let rows = list.rows();
     if rows == 0 {
+        list.touching_pairs.clear();
         return 0.0;
     }
     if let Some(settings) = rolling {
@@ -129,10 +130,14 @@ pub fn pair_pass_with_rolling(
     // the cohesion pass (which pulls pairs apart by up to the cohesive zone) wrote it.
     let clear_separated = !list.cohesion.is_empty();
     let touching = DisjointSlice::new(&mut list.touching);
+    // constant torque's cap, in the rolling pass, visits only the touching pairs: each
+    // task lists its own (the queued entries, in row order)
+    let list_touching = rolling.is_some_and(|s| s.model == RollingModel::ConstantTorque);
     let tasks = rows.div_ceil(ROWS_PER_TASK);
-    (0..tasks)
+    let per_task: Vec<(f64, Vec<(u32, u32)>)> = (0..tasks)
         .into_par_iter()
         .map(|t| {
+            let mut touched = Vec::new();
             let mut max_ratio = 0.0f64;
             let mut queue = [(0u32, 0u32); QUEUE];
             let mut queued = 0usize;
@@ -178,16 +183,29 @@ pub fn pair_pass_with_rolling(
                     queue[queued] = (k as u32, i as u32);
                     queued += usize::from(touches);
                     if queued == QUEUE {
+                        if list_touching {
+                            touched.extend_from_slice(&queue);
+                        }
                         // SAFETY: the queued pairs are rows of this task.
                         max_ratio = max_ratio.max(unsafe { ctx.run(&queue) });
                         queued = 0;
                     }
                 }
             }
+            if list_touching {
+                touched.extend_from_slice(&queue[..queued]);
+            }
             // SAFETY: as above.
-            max_ratio.max(unsafe { ctx.run(&queue[..queued]) })
+            (max_ratio.max(unsafe { ctx.run(&queue[..queued]) }), touched)
         })
-        .reduce(|| 0.0, f64::max)
+        .collect();
+    let max_ratio = per_task.iter().map(|t| t.0).fold(0.0, f64::max);
+    list.touching_pairs = if list_touching {
+        per_task.into_iter().map(|t| t.1).collect()
+    } else {
+        Vec::new()
+    };
+    max_ratio
 }
 
 /// What the lane pass reads and writes.

@@ -143,6 +143,25 @@ fn contact_counts(pairs: &PairList, walls: &WallList, n: usize) -> Vec<f64> {
         .collect()
 }
 
+/// [`contact_counts`] from the touching pairs the pair pass listed
+/// (`PairList::touching_pairs`) and the wall entries: each listed pair counted at both its
+/// particles, each touching wall entry at its particle. Serial: a few thousand
+/// increments, less than a sweep of every candidate.
+fn listed_contact_counts(pairs: &PairList, walls: &WallList, n: usize) -> Vec<f64> {
+    let mut tally = vec![0u32; n];
+    for &(k, i) in pairs.touching_pairs.iter().flatten() {
+        tally[i as usize] += 1;
+        tally[pairs.partner[k as usize] as usize] += 1;
+    }
+    if walls.row_start.len() == n + 1 {
+        // an entry's particle is the row it belongs to
+        for (h, &i) in walls.history.iter().zip(&walls.particle) {
+            tally[i as usize] += u32::from(h.count > 0);
+        }
+    }
+    tally.into_iter().map(|c| f64::from(c.max(1))).collect()
+}
+
 /// Sets the rolling-resistance couple of every touching pair and wall entry (zero for
 /// the rest) and, under EPSD, advances their rolling springs (zeroed when apart). With
 /// `pairs_done` the pair pass has done the pairs already ([`pairs_in_lsd_pass`]) and
@@ -160,9 +179,10 @@ pub fn rolling_pass(
 ) {
     let n = store.len();
     prepare_pair_arrays(pairs, settings);
-    let counts = match settings.model {
-        RollingModel::ConstantTorque => contact_counts(pairs, walls_list, n),
-        RollingModel::Epsd(_) => Vec::new(),
+    let counts = match (settings.model, pairs_done) {
+        (RollingModel::ConstantTorque, true) => listed_contact_counts(pairs, walls_list, n),
+        (RollingModel::ConstantTorque, false) => contact_counts(pairs, walls_list, n),
+        (RollingModel::Epsd(_), _) => Vec::new(),
     };
     let count = |i: usize| counts.get(i).copied().unwrap_or(1.0);
     let side =
@@ -312,80 +332,51 @@ fn pair_couples(
 }
 
 /// Constant torque's pairs when the pair pass has left each touching pair's driving spin
-/// in `couple` and its limit in `rolling_limit` ([`pairs_in_lsd_pass`]): the cap, now
-/// that `count(i)` (i's touching contacts) is known, four touching pairs at a time
-/// ([`ct_cap_lanes`], the second half of [`ct_pair_lanes`]: bit for bit the couples
-/// [`pair_couples`] gives); separated pairs get a zero couple.
+/// in `couple`, its limit in `rolling_limit` and the pair in `touching_pairs`
+/// ([`pairs_in_lsd_pass`]): the cap, now that `count(i)` (i's touching contacts) is
+/// known, four listed pairs at a time ([`ct_cap_lanes`], the second half of
+/// [`ct_pair_lanes`]: bit for bit the couples [`pair_couples`] gives). Separated pairs
+/// are not visited: the pair pass zeroes a pair's couple when it separates.
 fn cap_pair_couples(
     store: &ParticleStore,
     pairs: &mut PairList,
     dt: f64,
     count: &(impl Fn(usize) -> f64 + Sync),
 ) {
-    let rows = pairs.rows();
     let PairList {
-        row_start,
         partner,
-        touching,
         couple,
         rolling_limit,
+        touching_pairs,
         ..
     } = pairs;
-    let (row_start, partner, touching, limit) =
-        (&*row_start, &*partner, &*touching, &*rolling_limit);
-    let pairs_end = row_start.last().map_or(0, |&e| e as usize);
-    assert!(
-        couple.len() >= pairs_end && limit.len() >= pairs_end && touching.len() >= pairs_end,
-        "the pair list's couples or limits are shorter than its rows"
-    );
-    let inv_inertia = &store.inv_inertia;
+    let (partner, limit, inv_inertia) = (&*partner, &*rolling_limit, &store.inv_inertia);
     let couple = DisjointSlice::new(couple);
-    (0..rows.div_ceil(ROWS_PER_TASK))
-        .into_par_iter()
-        .for_each(|t| {
-            let mut queue = [(0u32, 0u32); QUEUE];
-            let mut queued = 0;
-            let run = |queue: &[(u32, u32)]| {
-                for group in queue.chunks(LANES) {
-                    // a short last group repeats its first entry in the spare lanes
-                    let entry = |l: usize| group.get(l).copied().unwrap_or(group[0]);
-                    let ks: [usize; LANES] = std::array::from_fn(|l| entry(l).0 as usize);
-                    let is: [usize; LANES] = std::array::from_fn(|l| entry(l).1 as usize);
-                    let js: [usize; LANES] = std::array::from_fn(|l| partner[ks[l]] as usize);
-                    // SAFETY: pairs k of this task's rows (read before this task writes
-                    // them below), in bounds by the check above.
-                    let w = vec4(|l| unsafe { *couple.get_mut_unchecked(ks[l]) });
-                    let capped = ct_cap_lanes(
-                        w,
-                        num4(|l| limit[ks[l]]),
-                        [num4(|l| count(is[l])), num4(|l| count(js[l]))],
-                        [num4(|l| inv_inertia[is[l]]), num4(|l| inv_inertia[js[l]])],
-                        dt,
-                    )
-                    .to_vecs();
-                    for (l, &k) in ks.iter().enumerate().take(group.len()) {
-                        // SAFETY: pair k belongs to a row of this task; in bounds.
-                        unsafe { couple.write_unchecked(k, capped[l]) };
-                    }
-                }
-            };
-            for i in t * ROWS_PER_TASK..((t + 1) * ROWS_PER_TASK).min(rows) {
-                let row = row_start[i] as usize..row_start[i + 1] as usize;
-                for (k, &touches) in row.clone().zip(&touching[row]) {
-                    // separated pairs get zero, touching ones keep their spin for the
-                    // lanes (branch-free, as in pair_couples)
-                    // SAFETY: pair k belongs to row i, which only this task visits.
-                    unsafe { *couple.get_mut_unchecked(k) *= f64::from(u8::from(touches)) };
-                    queue[queued] = (k as u32, i as u32);
-                    queued += usize::from(touches);
-                    if queued == QUEUE {
-                        run(&queue);
-                        queued = 0;
-                    }
-                }
+    // one list per task of the pair pass, each of its own rows' pairs: disjoint writes
+    touching_pairs.par_iter().for_each(|listed| {
+        for group in listed.chunks(LANES) {
+            // a short last group repeats its first entry in the spare lanes
+            let entry = |l: usize| group.get(l).copied().unwrap_or(group[0]);
+            let ks: [usize; LANES] = std::array::from_fn(|l| entry(l).0 as usize);
+            let is: [usize; LANES] = std::array::from_fn(|l| entry(l).1 as usize);
+            let js: [usize; LANES] = std::array::from_fn(|l| partner[ks[l]] as usize);
+            // SAFETY: pair k is listed by one task only (read here before this task
+            // writes it below); `get_mut` checks the bound.
+            let w = vec4(|l| unsafe { *couple.get_mut(ks[l]) });
+            let capped = ct_cap_lanes(
+                w,
+                num4(|l| limit[ks[l]]),
+                [num4(|l| count(is[l])), num4(|l| count(js[l]))],
+                [num4(|l| inv_inertia[is[l]]), num4(|l| inv_inertia[js[l]])],
+                dt,
+            )
+            .to_vecs();
+            for (l, &k) in ks.iter().enumerate().take(group.len()) {
+                // SAFETY: as above.
+                unsafe { couple.write(k, capped[l]) };
             }
-            run(&queue[..queued]);
-        });
+        }
+    });
 }
 
 /// [`secant_kn`] of four pairs (the same operations lane by lane).

@@ -56,6 +56,10 @@ pub struct PairList {
     /// leaves in `couple` until the rolling pass caps them: scratch of one step, not
     /// history (empty unless the pair pass does constant torque's pairs).
     pub rolling_limit: Vec<f64>,
+    /// The touching pairs of the step as `(pair, row)`, in row order, one list per task
+    /// of the pair pass (whose rows they are), written by it under constant torque: the
+    /// rolling pass's counts and cap visit only these. Scratch of one step.
+    pub touching_pairs: Vec<Vec<(u32, u32)>>,
     /// Transpose: column `j` lists the pair indices where j is the partner.
     pub col_start: Vec<u32>,
     /// Pair indices, grouped by partner.
@@ -131,6 +135,7 @@ impl PairList {
             cohesion: Vec::new(),
             rolling_spring: Vec::new(),
             rolling_limit: Vec::new(),
+            touching_pairs: Vec::new(),
             col_start: Vec::new(),
             col_pair: Vec::new(),
         };
