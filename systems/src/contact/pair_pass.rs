@@ -7,9 +7,10 @@
 //! the pass also does each touching pair's rolling part while the pair is in cache, by
 //! the same functions and with the same inputs as the rolling pass would (bit for bit):
 //! under EPSD the whole couple and spring; under constant torque the driving spin and
-//! the limit (left in `couple` and `rolling_limit`), since the cap needs every
-//! particle's count of touching contacts, walls included, which the rolling pass then
-//! applies ([`ct_cap_lanes`](super::ct_lanes::ct_cap_lanes)).
+//! the limit (left in `couple` and `rolling_limit`, the pair itself in
+//! `touching_pairs`), since the cap needs every particle's count of touching contacts,
+//! walls included, which the rolling pass then applies
+//! ([`ct_cap_lanes`](super::ct_lanes::ct_cap_lanes)).
 
 use super::ct_lanes::ct_limit;
 use super::epsd_lanes::epsd_pair_lanes;

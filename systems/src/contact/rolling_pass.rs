@@ -96,11 +96,12 @@ fn limit_force(s: &RollingSettings, total: f64, elastic: f64) -> f64 {
 }
 
 /// Touching contacts (pairs and wall entries) of every particle, at least 1, as the
-/// factor constant torque's shared cap takes. Each touching pair is counted at both its
-/// particles by a scatter over the rows (a pair is read once, in list order, where a
-/// gather over each particle's column would read it twice and at random); the rows are
-/// split into a few fixed chunks, one tally each, summed at the end: integers, so the
-/// result does not depend on the split or the thread count.
+/// factor constant torque's shared cap takes, when the pair pass has not listed the
+/// touching pairs (with cohesion; else [`listed_contact_counts`]). Each touching pair is
+/// counted at both its particles by a scatter over the rows (a pair is read once, in
+/// list order, where a gather over each particle's column would read it twice and at
+/// random); the rows are split into a few fixed chunks, one tally each, summed at the
+/// end: integers, so the result does not depend on the split or the thread count.
 fn contact_counts(pairs: &PairList, walls: &WallList, n: usize) -> Vec<f64> {
     let has_pairs = pairs.rows() == n;
     let has_walls = walls.row_start.len() == n + 1;
