@@ -174,6 +174,10 @@ fn pair_pass_and_gather_match_brute_force_and_row_sums_are_exact() {
             "row sums differ from the per-pair gather"
         );
         assert_eq!(s.torque, s2.torque);
+        assert_eq!(s.normal_force, s2.normal_force);
+        // with row sums the pair pass lists the touching pairs, and the gather scatters
+        // those instead of reading every column entry
+        assert!(per_pair.touching_pairs.is_empty() && !list.touching_pairs.is_empty());
         let (fb, tb) = brute_force(&s, &table, &mut springs);
         let fscale = fb.iter().map(|f| f.length()).fold(0.0, f64::max);
         let tscale = tb.iter().map(|t| t.length()).fold(0.0, f64::max);
@@ -313,6 +317,27 @@ fn fused_against_rolling_pass(hertz: bool, model: Model) {
         assert_eq!(
             fused.result, separate.result,
             "step {step}: the LSD results changed"
+        );
+        // the gather through the listed touching pairs against the one through every
+        // column entry (the list emptied), couples included: bit for bit
+        let mut through_columns = fused.clone();
+        through_columns.touching_pairs.clear();
+        let (mut listed_store, mut column_store) = (s.clone(), s.clone());
+        gather(&mut listed_store, &fused, &walls_b);
+        gather(&mut column_store, &through_columns, &walls_b);
+        assert!(!listed_store.couple.is_empty());
+        assert_eq!(
+            listed_store.force, column_store.force,
+            "step {step}: forces"
+        );
+        assert_eq!(
+            listed_store.torque, column_store.torque,
+            "step {step}: torques"
+        );
+        assert_eq!(listed_store.normal_force, column_store.normal_force);
+        assert_eq!(
+            listed_store.couple, column_store.couple,
+            "step {step}: couples"
         );
         for k in 0..fused.len() {
             if fused.touching[k] {

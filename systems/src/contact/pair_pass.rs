@@ -131,9 +131,10 @@ pub fn pair_pass_with_rolling(
     // the cohesion pass (which pulls pairs apart by up to the cohesive zone) wrote it.
     let clear_separated = !list.cohesion.is_empty();
     let touching = DisjointSlice::new(&mut list.touching);
-    // constant torque's cap, in the rolling pass, visits only the touching pairs: each
-    // task lists its own (the queued entries, in row order)
-    let list_touching = rolling.is_some_and(|s| s.model == RollingModel::ConstantTorque);
+    // constant torque's cap, in the rolling pass, and the gather with row sums visit only
+    // the touching pairs: each task lists its own (the queued entries, in row order)
+    let list_touching =
+        opt.row_sums || rolling.is_some_and(|s| s.model == RollingModel::ConstantTorque);
     let tasks = rows.div_ceil(ROWS_PER_TASK);
     let per_task: Vec<(f64, Vec<(u32, u32)>)> = (0..tasks)
         .into_par_iter()

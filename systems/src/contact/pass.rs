@@ -4,7 +4,7 @@
 
 pub use super::pair_pass::pair_pass;
 pub use super::wall_pass::wall_pass;
-use crate::neighbour::list::PairList;
+use crate::neighbour::list::{PairList, PairResult};
 use crate::neighbour::walls::WallList;
 use crate::store::ParticleStore;
 use crate::walls::{BodyLoad, WallStore};
@@ -87,6 +87,10 @@ pub fn gather(store: &mut ParticleStore, pairs: &PairList, walls: &WallList) {
             "the wall list's arrays are shorter than its rows"
         );
     }
+    if let (Some(sums), true) = (row_sums, has_pairs && !pairs.touching_pairs.is_empty()) {
+        gather_listed(store, pairs, walls, sums, couples, has_walls);
+        return;
+    }
     // One pass over each particle's row, column and wall entries for all the sums; each
     // sum in a fixed order (row, column, walls), the couples too.
     // SAFETY (every unchecked access in `one`): i < n, the rows' and columns' ranges
@@ -147,6 +151,104 @@ pub fn gather(store: &mut ParticleStore, pairs: &PairList, walls: &WallList) {
             .enumerate()
             .with_min_len(512)
             .for_each(|(i, (f, t, nf))| (*f, *t, *nf, _) = one(i, false));
+    }
+}
+
+/// [`gather`] when the pair pass left each row's sum and listed the touching pairs: the
+/// rows' sums (and couples) in parallel, then one serial scatter of the touching pairs to
+/// their partners in pair order, then the radii and the walls in parallel. The column
+/// entries it skips are the separated pairs, whose results and couples are +0, and the
+/// sums (which start at +0 and so are never −0) do not change by adding ±0: the same
+/// sums, bit for bit, as the gather through the columns.
+fn gather_listed(
+    store: &mut ParticleStore,
+    pairs: &PairList,
+    walls: &WallList,
+    sums: &[PairResult],
+    couples: bool,
+    has_walls: bool,
+) {
+    let ParticleStore {
+        force,
+        torque,
+        couple,
+        normal_force,
+        radius,
+        ..
+    } = store;
+    // the rows: force, moment (kept in torque until the radius multiplies it), normal
+    // force and the row's couples
+    let row_couple = |i: usize| {
+        let mut cs = Vec3::ZERO;
+        for c in &pairs.couple[pairs.row(i)] {
+            cs += *c;
+        }
+        cs
+    };
+    let seed = |i: usize, f: &mut Vec3, m: &mut Vec3, nf: &mut f64| {
+        let r = &sums[i];
+        (*f, *m, *nf) = (r.force, r.moment, r.normal_force);
+    };
+    if couples {
+        (&mut *force, &mut *torque, &mut *normal_force, &mut *couple)
+            .into_par_iter()
+            .enumerate()
+            .with_min_len(1024)
+            .for_each(|(i, (f, m, nf, c))| {
+                seed(i, f, m, nf);
+                *c = row_couple(i);
+            });
+    } else {
+        (&mut *force, &mut *torque, &mut *normal_force)
+            .into_par_iter()
+            .enumerate()
+            .with_min_len(1024)
+            .for_each(|(i, (f, m, nf))| seed(i, f, m, nf));
+    }
+    // the columns: each touching pair at its partner, in increasing pair index (the
+    // order of every column of col_pair)
+    for &(k, _) in pairs.touching_pairs.iter().flatten() {
+        let k = k as usize;
+        let j = pairs.partner[k] as usize;
+        let r = &pairs.result[k];
+        force[j] -= r.force;
+        torque[j] += r.moment;
+        normal_force[j] += r.normal_force;
+        if couples {
+            couple[j] -= pairs.couple[k];
+        }
+    }
+    let radius = &*radius;
+    // the radii, then the walls
+    let finish = |i: usize, f: &mut Vec3, t: &mut Vec3, nf: &mut f64, c: Option<&mut Vec3>| {
+        let mut ts = Vec3::ZERO;
+        ts += radius[i] * *t;
+        if has_walls {
+            for k in walls.row(i) {
+                *f += walls.force[k];
+                ts += walls.torque[k];
+                *nf += walls.normal_force[k];
+            }
+        }
+        *t = ts;
+        if let (Some(c), true) = (c, has_walls) {
+            for k in walls.row(i) {
+                *c += walls.couple[k];
+            }
+        }
+    };
+    if couples {
+        (force, torque, normal_force, couple)
+            .into_par_iter()
+            .enumerate()
+            .with_min_len(1024)
+            .for_each(|(i, (f, t, nf, c))| finish(i, f, t, nf, Some(c)));
+    } else {
+        (force, torque, normal_force)
+            .into_par_iter()
+            .enumerate()
+            .with_min_len(1024)
+            .for_each(|(i, (f, t, nf))| finish(i, f, t, nf, None));
     }
 }
 

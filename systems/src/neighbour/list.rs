@@ -57,8 +57,9 @@ pub struct PairList {
     /// history (empty unless the pair pass does constant torque's pairs).
     pub rolling_limit: Vec<f64>,
     /// The touching pairs of the step as `(pair, row)`, in row order, one list per task
-    /// of the pair pass (whose rows they are), written by it under constant torque: the
-    /// rolling pass's counts and cap visit only these. Scratch of one step.
+    /// of the pair pass (whose rows they are), written by it under constant torque or
+    /// with row sums (empty otherwise): the rolling pass's counts and cap, and the
+    /// gather's columns, visit only these. Scratch of one step.
     pub touching_pairs: Vec<Vec<(u32, u32)>>,
     /// Transpose: column `j` lists the pair indices where j is the partner.
     pub col_start: Vec<u32>,
