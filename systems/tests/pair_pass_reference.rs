@@ -326,18 +326,17 @@ fn fused_against_rolling_pass(hertz: bool, model: Model) {
         gather(&mut listed_store, &fused, &walls_b);
         gather(&mut column_store, &through_columns, &walls_b);
         assert!(!listed_store.couple.is_empty());
-        assert_eq!(
-            listed_store.force, column_store.force,
-            "step {step}: forces"
-        );
-        assert_eq!(
-            listed_store.torque, column_store.torque,
-            "step {step}: torques"
-        );
-        assert_eq!(listed_store.normal_force, column_store.normal_force);
-        assert_eq!(
-            listed_store.couple, column_store.couple,
-            "step {step}: couples"
+        let sums = |s: &ParticleStore| {
+            (
+                s.force.clone(),
+                s.torque.clone(),
+                s.normal_force.clone(),
+                s.couple.clone(),
+            )
+        };
+        assert!(
+            sums(&listed_store) == sums(&column_store),
+            "step {step}: the gathered forces, torques, normal forces or couples differ"
         );
         for k in 0..fused.len() {
             if fused.touching[k] {

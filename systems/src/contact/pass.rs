@@ -168,14 +168,8 @@ fn gather_listed(
     couples: bool,
     has_walls: bool,
 ) {
-    let ParticleStore {
-        force,
-        torque,
-        couple,
-        normal_force,
-        radius,
-        ..
-    } = store;
+    let (force, torque, couple) = (&mut store.force, &mut store.torque, &mut store.couple);
+    let (normal_force, radius) = (&mut store.normal_force, &store.radius);
     // the rows: force, moment (kept in torque until the radius multiplies it), normal
     // force and the row's couples
     let row_couple = |i: usize| {
@@ -218,7 +212,6 @@ fn gather_listed(
             couple[j] -= pairs.couple[k];
         }
     }
-    let radius = &*radius;
     // the radii, then the walls
     let finish = |i: usize, f: &mut Vec3, t: &mut Vec3, nf: &mut f64, c: Option<&mut Vec3>| {
         let mut ts = Vec3::ZERO;
