@@ -213,7 +213,7 @@ fn gather_listed(
         }
     }
     // the radii, then the walls
-    let finish = |i: usize, f: &mut Vec3, t: &mut Vec3, nf: &mut f64, c: Option<&mut Vec3>| {
+    let finish = |i: usize, f: &mut Vec3, t: &mut Vec3, nf: &mut f64, mut c: Option<&mut Vec3>| {
         let mut ts = Vec3::ZERO;
         ts += radius[i] * *t;
         if has_walls {
@@ -221,14 +221,12 @@ fn gather_listed(
                 *f += walls.force[k];
                 ts += walls.torque[k];
                 *nf += walls.normal_force[k];
+                if let Some(c) = c.as_deref_mut() {
+                    *c += walls.couple[k];
+                }
             }
         }
         *t = ts;
-        if let (Some(c), true) = (c, has_walls) {
-            for k in walls.row(i) {
-                *c += walls.couple[k];
-            }
-        }
     };
     if couples {
         (force, torque, normal_force, couple)
