@@ -62,6 +62,30 @@ impl Series {
             line_name: "LOWESS".into(),
         })
     }
+
+    /// The legend entry of the points: the label alone when there is no line, else
+    /// "LABEL samples" ("samples" for a lone series).
+    pub fn points_legend(&self) -> String {
+        if self.smooth.is_empty() && !self.label.is_empty() {
+            self.label.clone()
+        } else {
+            self.legend_with("samples")
+        }
+    }
+
+    /// The legend entry of the line: "LABEL LINE_NAME", either part alone if the other
+    /// is empty.
+    pub fn line_legend(&self) -> String {
+        self.legend_with(&self.line_name)
+    }
+
+    fn legend_with(&self, what: &str) -> String {
+        match (self.label.is_empty(), what.is_empty()) {
+            (true, _) => what.to_string(),
+            (false, true) => self.label.clone(),
+            (false, false) => format!("{} {what}", self.label),
+        }
+    }
 }
 
 /// One chart: a title, axis labels with units, and its series.
@@ -210,13 +234,6 @@ fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &Panel) -> R
         let c = s.color;
         // sparse series (an FT4 export's rows) get larger markers, visible beside the curve
         let radius = if s.points.len() < 60 { 4 } else { 2 };
-        let name = |what: &str| {
-            if s.label.is_empty() {
-                what.to_string()
-            } else {
-                format!("{} {what}", s.label)
-            }
-        };
         // a series without points (a fitted line alone) or without a line (points alone)
         // gets no legend entry for the missing part
         if !s.points.is_empty() {
@@ -227,18 +244,14 @@ fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &Panel) -> R
                         .map(|&q| Circle::new(q, radius, c.mix(0.45).filled())),
                 )
                 .map_err(e)?
-                .label(if s.smooth.is_empty() && !s.label.is_empty() {
-                    s.label.clone() // points alone: their label names them
-                } else {
-                    name("samples")
-                })
+                .label(s.points_legend())
                 .legend(move |(x, y)| Circle::new((x, y), 3, c.mix(0.6).filled()));
         }
         if !s.smooth.is_empty() {
             chart
                 .draw_series(LineSeries::new(s.smooth.iter().copied(), c.stroke_width(2)))
                 .map_err(e)?
-                .label(name(&s.line_name))
+                .label(s.line_legend())
                 .legend(move |(x, y)| {
                     PathElement::new(vec![(x - 9, y), (x + 9, y)], c.stroke_width(2))
                 });
@@ -269,6 +282,31 @@ mod tests {
         assert!(r.start < 0.0 && r.end >= 1.0, "{r:?}");
         let r = axis_range(std::iter::empty());
         assert_eq!(r, 0.0..1.0);
+    }
+
+    #[test]
+    fn legend_entries_name_each_part_once() {
+        let series = |label: &str, line_name: &str, smooth: bool| Series {
+            label: label.into(),
+            color: SIM_COLOR,
+            points: vec![(0.0, 0.0)],
+            smooth: if smooth { vec![(0.0, 0.0)] } else { Vec::new() },
+            line_name: line_name.into(),
+        };
+        let s = series("simulation", "LOWESS", true);
+        assert_eq!(
+            (s.points_legend(), s.line_legend()),
+            ("simulation samples".into(), "simulation LOWESS".into())
+        );
+        let s = series("", "dynamic angle", true);
+        assert_eq!(
+            (s.points_legend(), s.line_legend()),
+            ("samples".into(), "dynamic angle".into())
+        );
+        let s = series("experiment", "", false);
+        assert_eq!(s.points_legend(), "experiment");
+        let s = series("surface", "", true);
+        assert_eq!(s.line_legend(), "surface");
     }
 
     #[test]

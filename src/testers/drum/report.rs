@@ -103,11 +103,11 @@ fn write_plot(samples: &DrumSamples, out: &Path) -> anyhow::Result<Option<String
                 y_label: "angle (°)".into(),
                 legend: SeriesLabelPosition::LowerRight,
                 series: vec![Series {
-                    label: "samples".into(),
+                    label: String::new(),
                     color: SIM_COLOR,
                     smooth: angle.clone(),
                     points: angle,
-                    line_name: String::new(),
+                    line_name: "dynamic angle".into(),
                 }],
             },
             Panel {
