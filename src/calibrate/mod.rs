@@ -190,7 +190,7 @@ pub fn plan_list(
                 mode: SweepMode::List(list.clone()),
                 set: t.set.clone(),
                 jobs: c.jobs,
-                metrics: Vec::new(),
+                metrics: None,
             },
             path: loaded.path.clone(),
             base,

@@ -85,7 +85,7 @@ fn as_sweep(
             mode: SweepMode::List(sets),
             set,
             jobs: s.jobs,
-            metrics: s.metrics.clone(),
+            metrics: Some(s.metrics.clone()),
         },
         path: loaded.path.clone(),
         base: loaded.base.clone(),

@@ -85,8 +85,9 @@ pub fn run(opts: &SweepOptions) -> anyhow::Result<SweepReport> {
     let runs = plan::plan(&loaded, &out, &opts.sets)?;
     let s = &loaded.sweep;
     let base = loaded.base.display().to_string();
+    let metrics = s.metrics_for(runs.first().map(|r| &r.scenario));
     let write_table = || {
-        let t = table::build(&runs, &s.metrics);
+        let t = table::build(&runs, &metrics);
         if let Err(e) = t.write(&out, &s.name, &s.description, &base) {
             eprintln!("warning: cannot write the sweep table: {e:#}");
         }

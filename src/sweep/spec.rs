@@ -9,14 +9,11 @@ use std::fmt;
 use std::marker::PhantomData;
 use std::path::{Path, PathBuf};
 
-/// The metrics tabulated when a sweep file names none (summary.json fields). The
-/// table always adds the run's whole wall time (`wall_s`, from the sweep's run record).
-pub const DEFAULT_METRICS: [&str; 4] = [
-    "bfe_mJ",
-    "bfe_thesis_formula_mJ",
-    "se_mJ_per_g",
-    "bed_mass_g",
-];
+/// The metrics tabulated when a sweep file names none and its base scenario has no
+/// tester (summary.json fields every run writes); with a tester, its
+/// [`headline_fields`](crate::testers::Tester::headline_fields). The table always adds
+/// the run's whole wall time (`wall_s`, from the sweep's run record).
+pub const SCENE_METRICS: [&str; 3] = ["particles_final", "max_overlap_ratio", "steps"];
 
 /// A sweep file: `Sweep(base: ..., out: ..., mode: Grid({...}) | List([...]), ...)`.
 #[derive(Clone, Debug, Deserialize)]
@@ -40,17 +37,42 @@ pub struct Sweep {
     /// Runs at a time (separate processes; `--jobs` overrides it).
     #[serde(default = "one")]
     pub jobs: usize,
-    /// summary.json fields to tabulate (dotted paths allowed, e.g. `fill.particles`).
-    #[serde(default = "default_metrics")]
-    pub metrics: Vec<String>,
+    /// summary.json fields to tabulate (dotted paths allowed, e.g. `fill.particles`);
+    /// without it, the base scenario's tester's headline fields ([`Sweep::metrics_for`]).
+    #[serde(default, deserialize_with = "some_list")]
+    pub metrics: Option<Vec<String>>,
+}
+
+impl Sweep {
+    /// The columns of the table: the file's `metrics`, else the headline fields of the
+    /// tester in `scenario` (a planned run's scenario as JSON), else [`SCENE_METRICS`].
+    pub fn metrics_for(&self, scenario: Option<&Value>) -> Vec<String> {
+        if let Some(m) = &self.metrics {
+            return m.clone();
+        }
+        let tester = scenario
+            .and_then(|v| serde_json::from_value::<crate::scenario::Scenario>(v.clone()).ok())
+            .and_then(|s| s.tester);
+        let fields: &[&str] = match &tester {
+            Some(t) => t.tester().headline_fields(),
+            None => &SCENE_METRICS,
+        };
+        let fields = if fields.is_empty() {
+            &SCENE_METRICS[..]
+        } else {
+            fields
+        };
+        fields.iter().map(|s| s.to_string()).collect()
+    }
 }
 
 fn one() -> usize {
     1
 }
 
-fn default_metrics() -> Vec<String> {
-    DEFAULT_METRICS.iter().map(|s| s.to_string()).collect()
+/// `metrics: [...]` as written (a plain list, not RON's `Some([...])`).
+fn some_list<'de, D: Deserializer<'de>>(d: D) -> Result<Option<Vec<String>>, D::Error> {
+    Vec::<String>::deserialize(d).map(Some)
 }
 
 /// How the parameter sets are made.
@@ -160,11 +182,11 @@ fn check_shape(s: &Sweep) -> Result<(), String> {
     if s.out.is_empty() {
         return Err("out: empty (name the output folder, e.g. out: \"out/my_sweep\")".into());
     }
-    if s.metrics.is_empty() {
-        return Err(format!(
-            "metrics: empty list (name summary.json fields, e.g. {:?}, or leave the field out)",
-            DEFAULT_METRICS
-        ));
+    if s.metrics.as_ref().is_some_and(|m| m.is_empty()) {
+        return Err(
+            "metrics: empty list (name summary.json fields, e.g. [\"bfe_mJ\"], or leave the field out for the tester's own)"
+                .into(),
+        );
     }
     match &s.mode {
         SweepMode::Grid(g) if g.0.is_empty() => {

@@ -192,3 +192,35 @@ fn numbers_are_shown_to_four_significant_digits() {
     assert_eq!(fmt_number(10134.0), "10134");
     assert_eq!(fmt_number(1.5e-7), "1.500e-7");
 }
+
+#[test]
+fn a_sweep_without_metrics_tabulates_its_testers_headline_fields() {
+    let p = Path::new("s.ron");
+    let bare = parse(r#"Sweep(base: "b", out: "o", mode: List([{}]))"#, p).unwrap();
+    let named = parse(
+        r#"Sweep(base: "b", out: "o", metrics: ["steps"], mode: List([{}]))"#,
+        p,
+    )
+    .unwrap();
+    let scenario_of = |file: &str| {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("scenarios")
+            .join(file);
+        let loaded = crate::scenario::load(&path, &[]).unwrap();
+        serde_json::to_value(&loaded.scenario).unwrap()
+    };
+    let hopper = scenario_of("hopper_quick.ron");
+    let ft4 = scenario_of("ft4_quick.ron");
+    let mut no_tester = hopper.clone();
+    no_tester["tester"] = Value::Null;
+
+    let got = bare.metrics_for(Some(&hopper));
+    assert!(got.contains(&"hopper_rate_kg_s".to_string()), "{got:?}");
+    assert!(!got.contains(&"bfe_mJ".to_string()), "{got:?}");
+    assert_eq!(bare.metrics_for(Some(&ft4))[0], "bfe_mJ");
+    assert_eq!(
+        bare.metrics_for(Some(&no_tester)),
+        super::spec::SCENE_METRICS.map(String::from)
+    );
+    assert_eq!(named.metrics_for(Some(&hopper)), ["steps"]);
+}

@@ -102,6 +102,11 @@ pub trait Tester {
     fn restore_state(&self, _world: &mut World, _saved: &Fields) -> Result<(), String> {
         Ok(())
     }
+    /// The summary.json fields that are this tester's headline results: the columns a
+    /// sweep over a scenario with this tester tabulates when its file names no `metrics`.
+    fn headline_fields(&self) -> &'static [&'static str] {
+        &[]
+    }
     /// Writes the tester's files into `out` and returns its summary fields.
     fn report(&self, sim: &mut Simulation, out: &Path) -> anyhow::Result<TesterReport>;
 }

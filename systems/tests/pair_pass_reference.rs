@@ -326,18 +326,11 @@ fn fused_against_rolling_pass(hertz: bool, model: Model) {
         gather(&mut listed_store, &fused, &walls_b);
         gather(&mut column_store, &through_columns, &walls_b);
         assert!(!listed_store.couple.is_empty());
-        let sums = |s: &ParticleStore| {
-            (
-                s.force.clone(),
-                s.torque.clone(),
-                s.normal_force.clone(),
-                s.couple.clone(),
-            )
-        };
-        assert!(
-            sums(&listed_store) == sums(&column_store),
-            "step {step}: the gathered forces, torques, normal forces or couples differ"
-        );
+        let (l, c) = (&listed_store, &column_store);
+        assert_same(step, "force", &l.force, &c.force);
+        assert_same(step, "torque", &l.torque, &c.torque);
+        assert_same(step, "normal force", &l.normal_force, &c.normal_force);
+        assert_same(step, "couple", &l.couple, &c.couple);
         for k in 0..fused.len() {
             if fused.touching[k] {
                 acting += usize::from(fused.couple[k] != Vec3::ZERO);
@@ -366,5 +359,27 @@ fn fused_against_rolling_pass(hertz: bool, model: Model) {
             "too few wound ({wound}) or saturated ({saturated}) springs to test"
         ),
         ConstantTorque => assert!(acting > 1000, "too few couples ({acting}) to test"),
+    }
+}
+
+/// Fails naming the first particle whose gathered `what` differs between the two
+/// gathers, with both values (comparing the whole columns with `assert_eq!` would print
+/// thousands of entries).
+fn assert_same<T: PartialEq + std::fmt::Debug>(
+    step: usize,
+    what: &str,
+    listed: &[T],
+    columns: &[T],
+) {
+    assert_eq!(
+        listed.len(),
+        columns.len(),
+        "step {step}: {what}: lengths differ"
+    );
+    if let Some(i) = (0..listed.len()).find(|&i| listed[i] != columns[i]) {
+        panic!(
+            "step {step}: particle {i}'s gathered {what} differs: listed pairs {:?}, every column entry {:?}",
+            listed[i], columns[i]
+        );
     }
 }

@@ -31,6 +31,15 @@ fn one_id() -> u64 {
 }
 
 impl Tester for CollisionSpec {
+    fn headline_fields(&self) -> &'static [&'static str] {
+        &[
+            "restitution",
+            "restitution_analytic",
+            "contact_time_s",
+            "contact_time_analytic_s",
+        ]
+    }
+
     fn validate(&self, s: &Scenario) -> Vec<String> {
         let mut out = Vec::new();
         if let ParticleSource::List(l) = &s.particles {

@@ -131,6 +131,15 @@ impl DrumSpec {
 }
 
 impl Tester for DrumSpec {
+    fn headline_fields(&self) -> &'static [&'static str] {
+        &[
+            "drum_angle_deg",
+            "drum_angle_sd_deg",
+            "drum_froude",
+            "drum_regime",
+        ]
+    }
+
     fn validate(&self, s: &Scenario) -> Vec<String> {
         let mut out = Vec::new();
         match (self.geometry(s), s.physics.gravity) {

@@ -74,6 +74,15 @@ impl Ft4Spec {
 }
 
 impl Tester for Ft4Spec {
+    fn headline_fields(&self) -> &'static [&'static str] {
+        &[
+            "bfe_mJ",
+            "bfe_thesis_formula_mJ",
+            "se_mJ_per_g",
+            "bed_mass_g",
+        ]
+    }
+
     fn validate(&self, s: &Scenario) -> Vec<String> {
         let mut out = Vec::new();
         if !s.walls.iter().any(|w| w.name == self.blade) {

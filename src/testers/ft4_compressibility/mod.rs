@@ -116,6 +116,14 @@ fn sample_interval() -> f64 {
 impl Ft4CompressibilitySpec {}
 
 impl Tester for Ft4CompressibilitySpec {
+    fn headline_fields(&self) -> &'static [&'static str] {
+        &[
+            "compressibility_percent",
+            "compressibility_at_stress_kPa",
+            "compressibility_bed_mass_g",
+        ]
+    }
+
     fn validate(&self, s: &Scenario) -> Vec<String> {
         let mut out = Vec::new();
         let field = "tester.Ft4Compressibility";

@@ -266,6 +266,16 @@ fn insert_head(sim: &mut Simulation) -> usize {
 }
 
 impl Tester for Ft4ShearCellSpec {
+    fn headline_fields(&self) -> &'static [&'static str] {
+        &[
+            "shear_cell_ffc",
+            "shear_cell_cohesion_kPa",
+            "shear_cell_angle_of_internal_friction_deg",
+            "shear_cell_uys_kPa",
+            "shear_cell_mps_kPa",
+        ]
+    }
+
     fn validate(&self, s: &Scenario) -> Vec<String> {
         let mut out = Vec::new();
         let field = "tester.Ft4ShearCell";

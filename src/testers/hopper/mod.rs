@@ -179,6 +179,16 @@ impl HopperSpec {
 }
 
 impl Tester for HopperSpec {
+    fn headline_fields(&self) -> &'static [&'static str] {
+        &[
+            "hopper_orifice_diameter_mm",
+            "hopper_rate_kg_s",
+            "hopper_bulk_density_kg_m3",
+            "hopper_fill_height_mm",
+            "hopper_base_load_n",
+        ]
+    }
+
     fn validate(&self, s: &Scenario) -> Vec<String> {
         let mut out = Vec::new();
         if let Err(e) = self.frame(s) {

@@ -43,6 +43,15 @@ fn default_fit_fraction() -> f64 {
 }
 
 impl Tester for ReposeSpec {
+    fn headline_fields(&self) -> &'static [&'static str] {
+        &[
+            "repose_angle_deg",
+            "repose_fit_r_squared",
+            "repose_heap_radius_mm",
+            "repose_heap_height_mm",
+        ]
+    }
+
     fn validate(&self, s: &Scenario) -> Vec<String> {
         let mut out = Vec::new();
         match s.physics.gravity {

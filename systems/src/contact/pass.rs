@@ -214,6 +214,8 @@ fn gather_listed(
     }
     // the radii, then the walls
     let finish = |i: usize, f: &mut Vec3, t: &mut Vec3, nf: &mut f64, mut c: Option<&mut Vec3>| {
+        // zero plus the product, not the product alone: a −0 component becomes +0, as it
+        // does in the column gather, so that the two gathers stay bit-identical
         let mut ts = Vec3::ZERO;
         ts += radius[i] * *t;
         if has_walls {
