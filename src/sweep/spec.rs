@@ -2,6 +2,7 @@
 //! parameter sets, each parameter a dotted `--set` path into the base scenario.
 
 use super::SweepError;
+use crate::testers::TesterSpec;
 use serde::de::{Deserializer, MapAccess, Visitor};
 use serde::Deserialize;
 use serde_json::Value;
@@ -51,12 +52,12 @@ impl Sweep {
             return m.clone();
         }
         let tester = scenario
-            .and_then(|v| serde_json::from_value::<crate::scenario::Scenario>(v.clone()).ok())
-            .and_then(|s| s.tester);
-        let fields: &[&str] = match &tester {
-            Some(t) => t.tester().headline_fields(),
-            None => &SCENE_METRICS,
-        };
+            .and_then(|v| v.get("tester"))
+            .and_then(|t| serde_json::from_value::<Option<TesterSpec>>(t.clone()).ok())
+            .flatten();
+        let fields = tester
+            .as_ref()
+            .map_or(&[][..], |t| t.tester().headline_fields());
         let fields = if fields.is_empty() {
             &SCENE_METRICS[..]
         } else {
