@@ -461,7 +461,11 @@ fn the_noise_floor_is_measured_over_fill_seeds_and_weighs_the_misfit() {
 #[test]
 fn the_shipped_calibrations_load_and_plan_their_runs() {
     let tmp = tempfile::tempdir().unwrap();
-    for f in ["calibrate_collision.ron", "calibrate_ft4_thesis.ron"] {
+    for f in [
+        "calibrate_collision.ron",
+        "calibrate_ft4_thesis.ron",
+        "calibrate_drum_hopper_known.ron",
+    ] {
         let loaded = powdersim::calibrate::spec::load(&scenarios().join(f))
             .unwrap_or_else(|e| panic!("{f}: {e:#}"));
         let points = powdersim::calibrate::design_points(&loaded.calibration);
