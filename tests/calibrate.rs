@@ -461,11 +461,15 @@ fn the_noise_floor_is_measured_over_fill_seeds_and_weighs_the_misfit() {
 #[test]
 fn the_shipped_calibrations_load_and_plan_their_runs() {
     let tmp = tempfile::tempdir().unwrap();
-    for f in [
-        "calibrate_collision.ron",
-        "calibrate_ft4_thesis.ron",
-        "calibrate_drum_hopper_known.ron",
-    ] {
+    // every shipped calibration file, found by name, so that a new one is covered too
+    let mut files: Vec<String> = std::fs::read_dir(scenarios())
+        .unwrap()
+        .filter_map(|e| e.ok()?.file_name().into_string().ok())
+        .filter(|n| n.starts_with("calibrate_") && n.ends_with(".ron"))
+        .collect();
+    files.sort();
+    assert!(files.len() >= 3, "shipped calibrations: {files:?}");
+    for f in &files {
         let loaded = powdersim::calibrate::spec::load(&scenarios().join(f))
             .unwrap_or_else(|e| panic!("{f}: {e:#}"));
         let points = powdersim::calibrate::design_points(&loaded.calibration);
