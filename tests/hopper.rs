@@ -310,7 +310,9 @@ fn bad_hopper_sections_are_named() {
     assert_eq!(code, 0, "{msg}");
 }
 
-/// hopper_quick (orifice 8 d) for 0.2 s with a restart file every 0.02 s.
+/// hopper_quick (orifice 8 d) for 0.2 s with a restart file every 0.06 s: the first one
+/// after the gate has stopped (it drops for 0.05 s), so a resume finds it at rest away
+/// from its t = 0 pose.
 fn short_discharge(out: &Path) -> Command {
     let mut cmd = Command::new(EXE);
     cmd.arg("run")
@@ -322,7 +324,7 @@ fn short_discharge(out: &Path) -> Command {
         "walls.0.shape.hole_radius=0.008",
         "walls.1.shape.radius=0.0085",
         "time.duration=0.2",
-        "output.restart_interval=0.02",
+        "output.restart_interval=0.06",
     ] {
         cmd.args(["--set", s]);
     }
@@ -332,7 +334,9 @@ fn short_discharge(out: &Path) -> Command {
 
 /// Killed with SIGKILL while particles are being recycled and resumed, the discharge
 /// ends as the uninterrupted one bit for bit: the record (samples, recycled mass, the
-/// start) is in run_state.json and the placements are seeded by the step.
+/// start) is in run_state.json, the placements are seeded by the step, and the gate
+/// that dropped away acts where it is, not where it was at t = 0 (a resume once left
+/// the wall store's plane at t = 0 until the end, closing the orifice again).
 #[test]
 fn a_killed_discharge_resumed_ends_as_the_uninterrupted_one() {
     let dir = tempfile::tempdir().unwrap();

@@ -334,7 +334,13 @@ pub fn restore(world: &mut World, file: &RestartFile, keep_dt: Option<f64>) -> R
                 crate::walls::PosedGeometry::new(&body.geometry, &file.wall_poses_at_build[i]);
         }
         walls.pose_at_build = file.wall_poses_at_build.clone();
-        world.resource_mut::<WallStore>().pose_at_build = file.wall_poses_at_build.clone();
+        // the store's geometry must be posed where pose_at_build says: the refresh
+        // re-poses an analytic wall only when its pose differs from pose_at_build, so a
+        // wall spawned at its t = 0 pose (a gate that has since dropped away) would
+        // otherwise stay there for the contacts and the next rebuild
+        let mut store = world.resource_mut::<WallStore>();
+        store.pose_at_build = file.wall_poses_at_build.clone();
+        store.geometry = walls.geometry.clone();
     }
     let mut store = std::mem::take(&mut *world.resource_mut::<ParticleStore>());
     let mut lists = std::mem::take(&mut *world.resource_mut::<ContactLists>());
