@@ -222,6 +222,12 @@ enum Command {
         /// Run folders or sweep folders (their runs/*).
         #[arg(required = true)]
         dirs: Vec<PathBuf>,
+        /// Hold Beverloo's k in LO,HI (e.g. the literature's 1.3,2.9) in both fits.
+        #[arg(long, value_name = "LO,HI", value_parser = parse_k_range)]
+        k_range: Option<(f64, f64)>,
+        /// Fit Beverloo only over the runs whose orifice is at least X particle diameters (within 1 %).
+        #[arg(long, value_name = "X")]
+        min_orifice: Option<f64>,
     },
     /// Write a procedural tester mesh as STL (in mm) to view it or replace it by a CAD file.
     Mesh {
@@ -234,6 +240,21 @@ enum Command {
 /// Runs `f` on a worker of a rayon pool of `threads` threads (default: all cores), so the
 /// step's parallel loops do not pay a cross-thread hand-off each time.
 /// Prints a bench result as one JSON line or as a short table.
+/// `--k-range LO,HI`: two numbers, 0 ≤ LO ≤ HI.
+fn parse_k_range(s: &str) -> Result<(f64, f64), String> {
+    let bad = || format!("{s:?}: give two numbers LO,HI with 0 ≤ LO ≤ HI, e.g. 1.3,2.9");
+    let (lo, hi) = s.split_once(',').ok_or_else(bad)?;
+    let (lo, hi): (f64, f64) = (
+        lo.trim().parse().map_err(|_| bad())?,
+        hi.trim().parse().map_err(|_| bad())?,
+    );
+    if lo.is_finite() && hi.is_finite() && 0.0 <= lo && lo <= hi {
+        Ok((lo, hi))
+    } else {
+        Err(bad())
+    }
+}
+
 fn print_bench(r: &powdersim::bench::BenchResult, json: bool) -> anyhow::Result<()> {
     if json {
         println!("{}", serde_json::to_string(r)?);
@@ -607,8 +628,16 @@ fn real_main(cli: Cli) -> anyhow::Result<ExitCode> {
             println!("{} (t = {t} s, {width}×{height})", out.display());
             Ok(ExitCode::SUCCESS)
         }
-        Command::HopperFit { dirs } => {
-            println!("{}", powdersim::testers::hopper::fit::run(&dirs)?);
+        Command::HopperFit {
+            dirs,
+            k_range,
+            min_orifice,
+        } => {
+            let options = powdersim::testers::hopper::fit::FitOptions {
+                k_range,
+                min_orifice_over_d: min_orifice,
+            };
+            println!("{}", powdersim::testers::hopper::fit::run(&dirs, &options)?);
             Ok(ExitCode::SUCCESS)
         }
         Command::Mesh { kind } => {

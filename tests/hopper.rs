@@ -107,7 +107,7 @@ fn the_discharge_rate_follows_beverloo() {
     }
     let refs: Vec<&Path> = dirs.iter().map(|d| d.as_path()).collect();
     let text = hopper_fit(&refs);
-    let fits = powdersim::testers::hopper::fit::fit_runs(&dirs).unwrap();
+    let fits = powdersim::testers::hopper::fit::fit_runs(&dirs, &Default::default()).unwrap();
     let fixed = fits.beverloo_fixed.expect("no fixed-exponent fit");
     assert!(
         (0.55..=0.65).contains(&fixed.c),
@@ -220,7 +220,7 @@ fn the_base_load_saturates_as_janssen_says() {
     );
     let refs: Vec<&Path> = dirs.iter().map(|d| d.as_path()).collect();
     let text = hopper_fit(&refs);
-    let k = powdersim::testers::hopper::fit::fit_runs(&dirs)
+    let k = powdersim::testers::hopper::fit::fit_runs(&dirs, &Default::default())
         .unwrap()
         .janssen_k
         .expect("no Janssen K fits");

@@ -85,15 +85,101 @@ pub fn beverloo_fit_fixed(
     })
 }
 
+/// The range of k a fit scans: `k_range` (the literature's 1.3–2.9, say) cut to below
+/// the smallest orifice (D0 − k d > 0), else 0 ≤ k < min D0 / d; `None` when empty.
+fn k_bounds(points: &[(f64, f64)], d: f64, k_range: Option<(f64, f64)>) -> Option<(f64, f64)> {
+    let k_max = 0.98 * points.iter().map(|p| p.0).fold(f64::INFINITY, f64::min) / d;
+    let (lo, hi) = k_range.unwrap_or((0.0, k_max));
+    let (lo, hi) = (lo.max(0.0), hi.min(k_max));
+    (lo <= hi && lo.is_finite() && hi.is_finite()).then_some((lo, hi))
+}
+
+/// The k in [lo, hi] with the least `f(k)`: a 400-step scan, then golden section
+/// about the best step.
+fn argmin_k(lo: f64, hi: f64, f: impl Fn(f64) -> f64) -> f64 {
+    let steps = 400;
+    let step = (hi - lo) / steps as f64;
+    let best = (0..=steps)
+        .map(|i| lo + step * i as f64)
+        .min_by(|a, b| f(*a).total_cmp(&f(*b)))
+        .unwrap_or(lo);
+    let (mut a, mut b) = ((best - step).max(lo), (best + step).min(hi));
+    let phi = 0.5 * (5f64.sqrt() - 1.0);
+    for _ in 0..60 {
+        let (x1, x2) = (b - phi * (b - a), a + phi * (b - a));
+        if f(x1) < f(x2) {
+            b = x2;
+        } else {
+            a = x1;
+        }
+    }
+    0.5 * (a + b)
+}
+
+/// Fits C and k with the exponent fixed at `exponent` and k held in `k_range`: the
+/// least-squares line of [`beverloo_fit_fixed`] (W^{1/n} = a (D0 − k d)) with its k kept
+/// in that range, so that it is that fit whenever its k falls inside. `None` below 2
+/// points or when no k of the range leaves every orifice open.
+pub fn beverloo_fit_fixed_in(
+    points: &[(f64, f64)],
+    rho_b: f64,
+    g: f64,
+    d: f64,
+    exponent: f64,
+    k_range: (f64, f64),
+) -> Option<BeverlooFit> {
+    if points.len() < 2 || points.iter().any(|&(d0, w)| !(d0 > 0.0 && w > 0.0)) {
+        return None;
+    }
+    let (lo, hi) = k_bounds(points, d, Some(k_range))?;
+    let lin: Vec<(f64, f64)> = points
+        .iter()
+        .map(|&(d0, w)| (d0, w.powf(1.0 / exponent)))
+        .collect();
+    // for one k the slope through the origin of y against D0 − k d, and its misfit
+    let slope = |k: f64| {
+        let (sxy, sxx) = lin.iter().fold((0.0, 0.0), |(a, b), &(d0, y)| {
+            let x = d0 - k * d;
+            (a + x * y, b + x * x)
+        });
+        sxy / sxx
+    };
+    let sse = |k: f64| {
+        let a = slope(k);
+        lin.iter()
+            .map(|&(d0, y)| (y - a * (d0 - k * d)).powi(2))
+            .sum::<f64>()
+    };
+    let k = argmin_k(lo, hi, sse);
+    let a = slope(k);
+    if !(a > 0.0 && a.is_finite()) {
+        return None;
+    }
+    let c = a.powf(exponent) / (rho_b * g.sqrt());
+    Some(BeverlooFit {
+        c,
+        k,
+        exponent,
+        rms_relative_misfit: misfit(points, c, k, exponent, rho_b, g, d),
+        exponent_range: None,
+    })
+}
+
 /// Fits C, k and the exponent: for each k the exponent and C follow from a straight
 /// line through (ln(D0 − k d), ln W); k is the one with the least squared misfit in
-/// ln W (scanned over 0 ≤ k < min D0 / d, then refined by golden section). Needs at
-/// least 3 points (with 3 the fit passes through them).
-pub fn beverloo_fit_free(points: &[(f64, f64)], rho_b: f64, g: f64, d: f64) -> Option<BeverlooFit> {
+/// ln W (scanned over `k_range`, or 0 ≤ k < min D0 / d without one, then refined by
+/// golden section). Needs at least 3 points (with 3 the fit passes through them).
+pub fn beverloo_fit_free(
+    points: &[(f64, f64)],
+    rho_b: f64,
+    g: f64,
+    d: f64,
+    k_range: Option<(f64, f64)>,
+) -> Option<BeverlooFit> {
     if points.len() < 3 || points.iter().any(|&(d0, w)| !(d0 > 0.0 && w > 0.0)) {
         return None;
     }
-    let k_max = points.iter().map(|p| p.0).fold(f64::INFINITY, f64::min) / d;
+    let (k_lo, k_hi) = k_bounds(points, d, k_range)?;
     let at = |k: f64| -> Option<(f64, f64, f64)> {
         let pts: Vec<(f64, f64)> = points
             .iter()
@@ -103,42 +189,14 @@ pub fn beverloo_fit_free(points: &[(f64, f64)], rho_b: f64, g: f64, d: f64) -> O
         let sse: f64 = pts.iter().map(|&(x, y)| (y - (n * x + ln_a)).powi(2)).sum();
         Some((sse, n, ln_a))
     };
-    let steps = 400;
-    let hi = 0.98 * k_max;
-    let grid: Vec<(f64, f64)> = (0..=steps)
-        .filter_map(|i| {
-            let k = hi * i as f64 / steps as f64;
-            at(k).map(|v| (k, v.0))
-        })
-        .collect();
-    let best = grid
-        .iter()
-        .enumerate()
-        .min_by(|a, b| a.1 .1.total_cmp(&b.1 .1))?
-        .0;
-    let step = hi / steps as f64;
-    let (mut lo, mut up) = (
-        (grid[best].0 - step).max(0.0),
-        (grid[best].0 + step).min(hi),
-    );
-    let phi = 0.5 * (5f64.sqrt() - 1.0);
-    for _ in 0..60 {
-        let (x1, x2) = (up - phi * (up - lo), lo + phi * (up - lo));
-        let f = |k: f64| at(k).map_or(f64::INFINITY, |v| v.0);
-        if f(x1) < f(x2) {
-            up = x2;
-        } else {
-            lo = x1;
-        }
-    }
-    let k = 0.5 * (lo + up);
+    let k = argmin_k(k_lo, k_hi, |k| at(k).map_or(f64::INFINITY, |v| v.0));
     let (sse_min, n, ln_a) = at(k)?;
     let c = ln_a.exp() / (rho_b * g.sqrt());
     let exponent_range = (points.len() >= 5).then(|| {
         let var = sse_min / (points.len() - 3) as f64;
         let ok: Vec<f64> = (0..=600)
             .map(|i| 1.0 + 4.0 * i as f64 / 600.0)
-            .filter(|&m| sse_fixed_exponent(points, d, m) <= sse_min + var)
+            .filter(|&m| sse_fixed_exponent(points, d, m, (k_lo, k_hi)) <= sse_min + var)
             .collect();
         (
             ok.first().copied().unwrap_or(n).min(n),
@@ -155,9 +213,8 @@ pub fn beverloo_fit_free(points: &[(f64, f64)], rho_b: f64, g: f64, d: f64) -> O
 }
 
 /// The least squared misfit in ln W over (C, k) with the exponent fixed at `n` (k
-/// scanned over 0 ≤ k < min D0 / d).
-fn sse_fixed_exponent(points: &[(f64, f64)], d: f64, n: f64) -> f64 {
-    let k_max = 0.98 * points.iter().map(|p| p.0).fold(f64::INFINITY, f64::min) / d;
+/// scanned over `lo..=hi`).
+fn sse_fixed_exponent(points: &[(f64, f64)], d: f64, n: f64, (lo, hi): (f64, f64)) -> f64 {
     let sse = |k: f64| {
         let r: Vec<f64> = points
             .iter()
@@ -167,7 +224,7 @@ fn sse_fixed_exponent(points: &[(f64, f64)], d: f64, n: f64) -> f64 {
         r.iter().map(|x| (x - m).powi(2)).sum::<f64>()
     };
     (0..=800)
-        .map(|i| sse(k_max * i as f64 / 800.0))
+        .map(|i| sse(lo + (hi - lo) * i as f64 / 800.0))
         .fold(f64::INFINITY, f64::min)
 }
 
@@ -263,7 +320,7 @@ mod tests {
     #[test]
     fn free_fit_recovers_the_exponent() {
         for (c, k, n) in [(0.58, 1.6, 2.5), (0.62, 2.2, 2.4), (0.5, 1.0, 2.7)] {
-            let f = beverloo_fit_free(&rates(c, k, n), RHO_B, G, D).unwrap();
+            let f = beverloo_fit_free(&rates(c, k, n), RHO_B, G, D, None).unwrap();
             assert!(
                 (f.exponent - n).abs() < 1e-4
                     && (f.k - k).abs() < 1e-3
@@ -276,11 +333,53 @@ mod tests {
         for (i, p) in noisy.iter_mut().enumerate() {
             p.1 *= [1.03, 0.97, 1.02, 0.99, 1.01][i];
         }
-        let f = beverloo_fit_free(&noisy, RHO_B, G, D).unwrap();
+        let f = beverloo_fit_free(&noisy, RHO_B, G, D, None).unwrap();
         assert!(
             f.rms_relative_misfit > 0.0 && f.rms_relative_misfit < 0.03,
             "{f:?}"
         );
+    }
+
+    #[test]
+    fn a_k_range_holds_k_and_changes_nothing_when_the_best_k_is_inside_it() {
+        // k 1.6 inside 1.3–2.9: the restricted fits find the unrestricted answer
+        let inside = rates(0.58, 1.6, 2.5);
+        let f = beverloo_fit_fixed_in(&inside, RHO_B, G, D, 2.5, (1.3, 2.9)).unwrap();
+        assert!(
+            (f.c - 0.58).abs() < 1e-6 && (f.k - 1.6).abs() < 1e-5,
+            "{f:?}"
+        );
+        let f = beverloo_fit_free(&inside, RHO_B, G, D, Some((1.3, 2.9))).unwrap();
+        assert!(
+            (f.exponent - 2.5).abs() < 1e-4 && (f.k - 1.6).abs() < 1e-3,
+            "{f:?}"
+        );
+        // made with k 0.5 and n 2.9: held at k ≥ 1.3 the fit sits on the bound, and a
+        // larger k takes some of the curvature, so its exponent is lower than 2.9
+        let below = rates(0.5, 0.5, 2.9);
+        let f = beverloo_fit_free(&below, RHO_B, G, D, Some((1.3, 2.9))).unwrap();
+        assert!((f.k - 1.3).abs() < 1e-6, "{f:?}");
+        assert!(f.exponent < 2.9 - 0.05, "{f:?}");
+        let free = beverloo_fit_free(&below, RHO_B, G, D, None).unwrap();
+        assert!((free.k - 0.5).abs() < 1e-3 && (free.exponent - 2.9).abs() < 1e-4);
+        let f = beverloo_fit_fixed_in(&below, RHO_B, G, D, 2.5, (1.3, 2.9)).unwrap();
+        assert!((1.3..=2.9).contains(&f.k), "{f:?}");
+        // on scattered rates whose best k is inside the range, the held fit is the free one
+        let mut noisy = rates(0.58, 1.6, 2.5);
+        for (i, p) in noisy.iter_mut().enumerate() {
+            p.1 *= [1.03, 0.97, 1.02, 0.99, 1.01][i];
+        }
+        let (a, b) = (
+            beverloo_fit_fixed(&noisy, RHO_B, G, D, 2.5).unwrap(),
+            beverloo_fit_fixed_in(&noisy, RHO_B, G, D, 2.5, (0.0, 5.0)).unwrap(),
+        );
+        assert!(
+            (a.k - b.k).abs() < 1e-6 && (a.c / b.c - 1.0).abs() < 1e-6,
+            "{a:?} {b:?}"
+        );
+        // no k of the range leaves the 6 d orifice open
+        assert!(beverloo_fit_fixed_in(&inside, RHO_B, G, D, 2.5, (6.5, 8.0)).is_none());
+        assert!(beverloo_fit_free(&inside, RHO_B, G, D, Some((6.5, 8.0))).is_none());
     }
 
     #[test]

@@ -5,7 +5,8 @@
 //! or a sweep's (its `runs/*`); the fits go to DIR/hopper_fit.md (the first DIR).
 
 use super::analysis::{
-    beverloo_fit_fixed, beverloo_fit_free, janssen_base_mass, janssen_fit_k, BeverlooFit,
+    beverloo_fit_fixed, beverloo_fit_fixed_in, beverloo_fit_free, janssen_base_mass, janssen_fit_k,
+    BeverlooFit,
 };
 use crate::io::write_atomic;
 use anyhow::Context;
@@ -38,10 +39,22 @@ pub struct HopperRun {
     pub gravity: f64,
 }
 
+/// What the Beverloo fits may use (`hopper-fit --k-range`, `--min-orifice`).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct FitOptions {
+    /// Hold k in this range (e.g. the literature's 1.3–2.9) instead of 0 ≤ k < D0/d.
+    pub k_range: Option<(f64, f64)>,
+    /// Fit only the runs whose orifice is at least this many mean particle diameters
+    /// (within 1 %, as a fill's mean diameter is not exactly the nominal one).
+    pub min_orifice_over_d: Option<f64>,
+}
+
 /// The fits over a set of runs.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct HopperFits {
-    /// The runs read.
+    /// The options the fits were made with.
+    pub options: FitOptions,
+    /// The runs read (all of them; the Beverloo fits use those the options admit).
     pub runs: Vec<HopperRun>,
     /// Beverloo with the exponent fixed at 2.5 (≥ 2 runs with a rate).
     pub beverloo_fixed: Option<BeverlooFit>,
@@ -110,7 +123,7 @@ pub fn run_dirs(dir: &Path) -> anyhow::Result<Vec<PathBuf>> {
 }
 
 /// Fits the runs in `dirs` (which must share one gravity).
-pub fn fit_runs(dirs: &[PathBuf]) -> anyhow::Result<HopperFits> {
+pub fn fit_runs(dirs: &[PathBuf], options: &FitOptions) -> anyhow::Result<HopperFits> {
     let mut runs = Vec::new();
     for d in dirs {
         for r in run_dirs(d)? {
@@ -135,6 +148,12 @@ pub fn fit_runs(dirs: &[PathBuf]) -> anyhow::Result<HopperFits> {
     let flowing: Vec<&HopperRun> = runs
         .iter()
         .filter(|r| r.orifice > 0.0 && r.rate.is_some_and(|w| w > 0.0))
+        .filter(|r| {
+            options
+                .min_orifice_over_d
+                // within 1 %: a fill's mean diameter is not exactly the nominal one
+                .is_none_or(|m| r.orifice >= 0.99 * m * r.particle)
+        })
         .collect();
     let mean = |f: &dyn Fn(&HopperRun) -> f64| {
         flowing.iter().map(|r| f(r)).sum::<f64>() / flowing.len().max(1) as f64
@@ -163,12 +182,16 @@ pub fn fit_runs(dirs: &[PathBuf]) -> anyhow::Result<HopperFits> {
         None => None,
     };
     Ok(HopperFits {
-        beverloo_fixed: (points.len() >= 2)
-            .then(|| beverloo_fit_fixed(&points, rho_b, g, d, 2.5))
-            .flatten(),
-        beverloo_free: beverloo_fit_free(&points, rho_b, g, d),
+        beverloo_fixed: match options.k_range {
+            Some(range) => beverloo_fit_fixed_in(&points, rho_b, g, d, 2.5, range),
+            None => (points.len() >= 2)
+                .then(|| beverloo_fit_fixed(&points, rho_b, g, d, 2.5))
+                .flatten(),
+        },
+        beverloo_free: beverloo_fit_free(&points, rho_b, g, d, options.k_range),
         janssen_k,
         runs,
+        options: *options,
     })
 }
 
@@ -193,6 +216,18 @@ pub fn markdown(f: &HopperFits, g: f64) -> String {
             );
         }
         s.push('\n');
+        let o = &f.options;
+        if o.k_range.is_some() || o.min_orifice_over_d.is_some() {
+            let _ = writeln!(
+                s,
+                "Fitted{}{}.\n",
+                o.min_orifice_over_d
+                    .map_or(String::new(), |m| format!(" over the runs with D0/d ≥ {m}")),
+                o.k_range.map_or(String::new(), |(lo, hi)| format!(
+                    " with k held in {lo}–{hi}"
+                ))
+            );
+        }
         for (name, fit) in [
             ("exponent fixed at 2.5", f.beverloo_fixed),
             ("exponent free", f.beverloo_free),
@@ -258,8 +293,8 @@ pub fn markdown(f: &HopperFits, g: f64) -> String {
 
 /// The command: fits the runs in `dirs`, prints the fits and writes hopper_fit.md into
 /// the first folder.
-pub fn run(dirs: &[PathBuf]) -> anyhow::Result<String> {
-    let f = fit_runs(dirs)?;
+pub fn run(dirs: &[PathBuf], options: &FitOptions) -> anyhow::Result<String> {
+    let f = fit_runs(dirs, options)?;
     let g = f.runs[0].gravity;
     let md = markdown(&f, g);
     if let Some(first) = dirs.first() {
@@ -268,4 +303,78 @@ pub fn run(dirs: &[PathBuf]) -> anyhow::Result<String> {
         return Ok(format!("{md}written to {}", path.display()));
     }
     Ok(md)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::testers::hopper::analysis::beverloo_rate;
+
+    /// A sweep folder of five synthetic runs (d 2 mm, orifices 6–13 d) whose rates follow
+    /// Beverloo with C 0.6, k 0.5 and n 2.9, except the 6 d one, made ten times slower.
+    fn synthetic_sweep() -> tempfile::TempDir {
+        let dir = tempfile::tempdir().unwrap();
+        for (i, m) in [6.0, 7.5, 9.0, 11.0, 13.0].into_iter().enumerate() {
+            let d0 = m * 0.002;
+            let mut w = beverloo_rate(0.6, 0.5, 2.9, 1500.0, 9.81, d0, 0.002);
+            if i == 0 {
+                w *= 0.1;
+            }
+            let run = dir.path().join("runs").join(format!("{i:03}"));
+            std::fs::create_dir_all(&run).unwrap();
+            let s = serde_json::json!({
+                "hopper_orifice_diameter_mm": 1e3 * d0,
+                "hopper_silo_diameter_mm": 60.0,
+                "hopper_particle_diameter_mm": 2.0,
+                "hopper_bulk_density_kg_m3": 1500.0,
+                "hopper_fill_height_mm": 60.0,
+                "hopper_base_load_n": 1.0,
+                "hopper_rate_kg_s": w,
+                "hopper_gravity_m_s2": 9.81,
+            });
+            std::fs::write(run.join("summary.json"), s.to_string()).unwrap();
+        }
+        dir
+    }
+
+    #[test]
+    fn the_options_choose_the_runs_and_hold_k() {
+        let dir = synthetic_sweep();
+        let dirs = [dir.path().to_path_buf()];
+        // all five: the slow 6 d run spoils the fit
+        let all = fit_runs(&dirs, &FitOptions::default()).unwrap();
+        assert!(
+            all.beverloo_free.unwrap().rms_relative_misfit > 0.05,
+            "{all:?}"
+        );
+        // from 7 d: the four clean runs, fitted exactly
+        let from7 = FitOptions {
+            min_orifice_over_d: Some(7.0),
+            ..Default::default()
+        };
+        let f = fit_runs(&dirs, &from7).unwrap();
+        let free = f.beverloo_free.unwrap();
+        assert!(
+            (free.exponent - 2.9).abs() < 1e-3 && (free.k - 0.5).abs() < 1e-2,
+            "{free:?}"
+        );
+        assert_eq!(f.runs.len(), 5, "every run is listed");
+        // and with k held in 1.3–2.9: k on the bound, the exponent below 2.9
+        let held = FitOptions {
+            k_range: Some((1.3, 2.9)),
+            ..from7
+        };
+        let f = fit_runs(&dirs, &held).unwrap();
+        let (free, fixed) = (f.beverloo_free.unwrap(), f.beverloo_fixed.unwrap());
+        assert!(
+            (free.k - 1.3).abs() < 1e-6 && free.exponent < 2.85,
+            "{free:?}"
+        );
+        assert!((1.3..=2.9).contains(&fixed.k), "{fixed:?}");
+        let md = markdown(&f, 9.81);
+        assert!(
+            md.contains("D0/d ≥ 7") && md.contains("k held in 1.3–2.9"),
+            "{md}"
+        );
+    }
 }
