@@ -103,9 +103,13 @@ fn argmin_k(lo: f64, hi: f64, f: impl Fn(f64) -> f64) -> f64 {
         .map(|i| lo + step * i as f64)
         .min_by(|a, b| f(*a).total_cmp(&f(*b)))
         .unwrap_or(lo);
-    let (mut a, mut b) = ((best - step).max(lo), (best + step).min(hi));
+    golden_section((best - step).max(lo), (best + step).min(hi), 60, f)
+}
+
+/// The minimum of `f` on [a, b] by `iterations` golden-section steps (f unimodal there).
+fn golden_section(mut a: f64, mut b: f64, iterations: usize, f: impl Fn(f64) -> f64) -> f64 {
     let phi = 0.5 * (5f64.sqrt() - 1.0);
-    for _ in 0..60 {
+    for _ in 0..iterations {
         let (x1, x2) = (b - phi * (b - a), a + phi * (b - a));
         if f(x1) < f(x2) {
             b = x2;
@@ -270,17 +274,7 @@ pub fn janssen_fit_k(points: &[(f64, f64, f64)], diameter: f64, mu_w: f64) -> Op
     if best == 0 || best == grid.len() - 1 {
         return None;
     }
-    let (mut lo, mut hi) = (grid[best - 1], grid[best + 1]);
-    let phi = 0.5 * (5f64.sqrt() - 1.0);
-    for _ in 0..80 {
-        let (x1, x2) = (hi - phi * (hi - lo), lo + phi * (hi - lo));
-        if sse(x1) < sse(x2) {
-            hi = x2;
-        } else {
-            lo = x1;
-        }
-    }
-    Some((0.5 * (lo + hi)).exp())
+    Some(golden_section(grid[best - 1], grid[best + 1], 80, sse).exp())
 }
 
 #[cfg(test)]
