@@ -237,9 +237,6 @@ enum Command {
     },
 }
 
-/// Runs `f` on a worker of a rayon pool of `threads` threads (default: all cores), so the
-/// step's parallel loops do not pay a cross-thread hand-off each time.
-/// Prints a bench result as one JSON line or as a short table.
 /// `--k-range LO,HI`: two numbers, 0 ≤ LO ≤ HI.
 fn parse_k_range(s: &str) -> Result<(f64, f64), String> {
     let bad = || format!("{s:?}: give two numbers LO,HI with 0 ≤ LO ≤ HI, e.g. 1.3,2.9");
@@ -255,6 +252,7 @@ fn parse_k_range(s: &str) -> Result<(f64, f64), String> {
     }
 }
 
+/// Prints a bench result as one JSON line or as a short table.
 fn print_bench(r: &powdersim::bench::BenchResult, json: bool) -> anyhow::Result<()> {
     if json {
         println!("{}", serde_json::to_string(r)?);
@@ -291,6 +289,8 @@ fn print_bench(r: &powdersim::bench::BenchResult, json: bool) -> anyhow::Result<
     Ok(())
 }
 
+/// Runs `f` on a worker of a rayon pool of `threads` threads (default: all cores), so the
+/// step's parallel loops do not pay a cross-thread hand-off each time.
 fn with_pool<T: Send>(threads: Option<usize>, f: impl FnOnce() -> T + Send) -> anyhow::Result<T> {
     if threads == Some(0) {
         anyhow::bail!("--threads must be ≥ 1");
