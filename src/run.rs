@@ -174,7 +174,14 @@ pub fn run_with_tester(
 /// ([`crate::resume`]); `loaded` must be the scenario it was started with.
 pub fn resume(mut loaded: LoadedScenario, opts: &RunOptions) -> anyhow::Result<Summary> {
     let restart = opts.out.join("restart.json");
-    if !restart.exists() && !opts.out.join("summary.json").exists() {
+    // a summary that says "interrupted" without a restart file: stopped during its fill
+    let interrupted_in_fill = || {
+        std::fs::read_to_string(opts.out.join("summary.json"))
+            .ok()
+            .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
+            .is_some_and(|v| v["status"] == "interrupted")
+    };
+    if !restart.exists() && (!opts.out.join("summary.json").exists() || interrupted_in_fill()) {
         // stopped before its first restart file (or never started): nothing to continue
         // from, so the run starts again from the beginning
         eprintln!(
@@ -239,6 +246,10 @@ fn run_from(
 
     // Fill, settle, split.
     let mut fill = resumed.as_ref().and_then(|s| s.driver.fill.clone());
+    // Ctrl-C during the fill: the bed is not settled, so the main run does not start and
+    // no restart file is written (a --resume then runs the scenario from the start, as
+    // for any run stopped before its first restart file)
+    let mut fill_interrupted = false;
     if let ParticleSource::Fill(f) = &scenario.particles {
         if sim.world().resource::<PhysicsSettings>().integrator == Integrator::Verlet {
             sim.prime();
@@ -246,6 +257,7 @@ fn run_from(
         sim.world()
             .insert_resource(powdersim_systems::walls::stage::HoldKinematics(true));
         let settled = sim.settle(&f.settle, opts);
+        fill_interrupted = opts.interrupt.load(Ordering::Relaxed);
         sim.world()
             .insert_resource(powdersim_systems::walls::stage::HoldKinematics(false));
         let removed = f.split_height.map(|h| sim.split(h)).unwrap_or(0);
@@ -406,6 +418,13 @@ fn run_from(
         };
     // the other workers poll for the step's parallel loops instead of sleeping
     crate::workers::with_workers_polling(|| -> anyhow::Result<()> {
+        if fill_interrupted {
+            status = "interrupted".into();
+            eprintln!(
+                "note: interrupted during the fill: no restart file is written (an unsettled bed is not a state to continue from); --resume runs it from the start"
+            );
+            return Ok(());
+        }
         while steps < steps_total {
             sim.step();
             steps += 1;
@@ -479,7 +498,9 @@ fn run_from(
     let context = |status: &str| format!("the run ended with status '{status}'");
     // the last restart file (and its state) before the final log row, so that a run
     // resumed from it logs what an uninterrupted run logs
-    if !status.starts_with("failed") || output_failed {
+    if fill_interrupted {
+        // nothing to continue from (above)
+    } else if !status.starts_with("failed") || output_failed {
         let written = checkpoint(
             &mut sim,
             &mut log_file,

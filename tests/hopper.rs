@@ -390,3 +390,54 @@ fn a_killed_discharge_resumed_ends_as_the_uninterrupted_one() {
     }
     assert!(!b["resumed_from"].as_array().unwrap().is_empty(), "{b}");
 }
+
+/// Ctrl-C during the fill leaves no restart file (an unsettled bed is no state to go on
+/// from) and `--resume` then runs the scenario from the start, fill included: it once
+/// wrote a restart at the first main-run step, and the resumed run discharged a bed that
+/// had settled for 0.04 s of its 0.15 s (bulk density 1014 instead of 1394 kg/m³).
+#[test]
+fn a_run_interrupted_in_its_fill_is_resumed_from_the_start() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("run");
+    let cmd = || {
+        let mut c = Command::new(EXE);
+        c.arg("run")
+            .arg(scenario("hopper_quick.ron"))
+            .arg("--out")
+            .arg(&out)
+            .args(["--quiet", "--threads", "1"]);
+        // a settle that runs to its max_time (0.4 s, ~10 000 steps), then a short discharge
+        for s in [
+            "particles.Fill.settle.mean_kinetic_energy=1e-30",
+            "time.duration=0.12",
+            "tester.Hopper.measure_from=0.05",
+        ] {
+            c.args(["--set", s]);
+        }
+        c.stdout(std::process::Stdio::null())
+            .stderr(std::process::Stdio::null());
+        c
+    };
+    let mut child = cmd().spawn().unwrap();
+    std::thread::sleep(std::time::Duration::from_millis(1500));
+    let _ = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status();
+    child.wait().unwrap();
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(s["status"], "interrupted", "{s}");
+    assert_eq!(s["fill"]["ended_by"], "interrupted", "{s}");
+    assert!(
+        !out.join("restart.json").exists(),
+        "a restart file of an unsettled bed"
+    );
+    assert!(cmd().arg("--resume").status().unwrap().success());
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(s["status"], "completed", "{s}");
+    assert_eq!(
+        s["fill"]["ended_by"], "max_time",
+        "the resumed run did not fill: {s}"
+    );
+}
