@@ -56,6 +56,17 @@ pub fn build_with(
     loaded: &LoadedScenario,
     tester: Option<&dyn crate::testers::Tester>,
 ) -> Result<BuiltApp, ScenarioError> {
+    build_from(loaded, tester, None)
+}
+
+/// [`build_with`], and for a fill that was cut off, its particles, contacts, walls and
+/// clock from `fill_checkpoint` (the restart file of a checkpoint written during the
+/// settle) instead of placed afresh: the walls that enter after the fill stay pending.
+pub fn build_from(
+    loaded: &LoadedScenario,
+    tester: Option<&dyn crate::testers::Tester>,
+    fill_checkpoint: Option<(&std::path::Path, &restart::RestartFile)>,
+) -> Result<BuiltApp, ScenarioError> {
     let s = &loaded.scenario;
     let restart_file = match &s.particles {
         ParticleSource::Restart(p) => Some(read_restart(&loaded.resolve(p))?),
@@ -212,6 +223,13 @@ pub fn build_with(
                     group: p.group,
                 }));
                 count += 1;
+            }
+        }
+        (ParticleSource::Fill(_), _) if fill_checkpoint.is_some() => {
+            if let Some((path, file)) = fill_checkpoint {
+                restart::restore(world, file, Some(dt))
+                    .map_err(|e| ScenarioError(format!("{}: {e}", path.display())))?;
+                count = file.particles.len();
             }
         }
         (ParticleSource::Fill(f), _) => {

@@ -8,6 +8,7 @@ pub mod bench_costs;
 pub mod bench_scene;
 pub mod calibrate;
 pub mod check;
+pub mod fill_checkpoint;
 pub mod gfx_import;
 pub mod guards;
 pub mod io;

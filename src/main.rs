@@ -40,8 +40,9 @@ enum Command {
         /// Run even if `check` finds the time step unsafe.
         #[arg(long)]
         force: bool,
-        /// Continue the run in --out from its restart.json and run_state.json (a run
-        /// killed or interrupted midway; give the same scenario and --set as its start).
+        /// Continue the run in --out from its restart.json and run_state.json, or from its
+        /// fill checkpoint if it stopped while settling (a run killed or interrupted
+        /// midway; give the same scenario and --set as its start).
         #[arg(long)]
         resume: bool,
     },

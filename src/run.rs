@@ -19,8 +19,8 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::Instant;
 
-use crate::simulation::progress_bar;
 pub use crate::simulation::Simulation;
+use crate::simulation::{progress_bar, SettleProgress};
 
 /// Options of one run.
 #[derive(Clone, Debug)]
@@ -56,6 +56,10 @@ pub struct FillReport {
     pub bed_surface: Option<f64>,
     /// The restart file written after the fill.
     pub restart: String,
+    /// Settle times of the fill checkpoints the fill was continued from (after a stop
+    /// during the fill), s.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub resumed_at: Vec<f64>,
 }
 
 /// The console line on the fill: what ended its settle, when, and the bed it left.
@@ -145,7 +149,7 @@ fn output_failure(e: &OutputError) -> String {
 /// Runs a scenario to the end (or to an interrupt) and writes every output into
 /// `opts.out`. Returns the summary.
 pub fn run(loaded: LoadedScenario, opts: &RunOptions) -> anyhow::Result<Summary> {
-    run_from(loaded, opts, None, None)
+    run_from(loaded, opts, Start::Fresh, None)
 }
 
 /// [`run`] with a tester that is not in the registry ([`crate::testers`]): a tester
@@ -167,13 +171,20 @@ pub fn run_with_tester(
         ))
         .into());
     }
-    run_from(loaded, opts, None, Some(tester))
+    run_from(loaded, opts, Start::Fresh, Some(tester))
 }
 
 /// Continues the run in `opts.out` from its restart.json and run_state.json
 /// ([`crate::resume`]); `loaded` must be the scenario it was started with.
 pub fn resume(mut loaded: LoadedScenario, opts: &RunOptions) -> anyhow::Result<Summary> {
     let restart = opts.out.join("restart.json");
+    if !restart.exists() && crate::fill_checkpoint::exists(&opts.out) {
+        // stopped during its fill, after a fill checkpoint: the settle goes on from it
+        let started_with = serde_json::to_value(&loaded.scenario)?;
+        let fill = crate::fill_checkpoint::read(&opts.out, &started_with)?;
+        powdersim_systems::output::remove_temporary_files(&opts.out)?;
+        return run_from(loaded, opts, Start::Fill(Box::new(fill)), None);
+    }
     // a summary that says "interrupted" without a restart file: stopped during its fill
     let interrupted_in_fill = || {
         std::fs::read_to_string(opts.out.join("summary.json"))
@@ -204,7 +215,12 @@ pub fn resume(mut loaded: LoadedScenario, opts: &RunOptions) -> anyhow::Result<S
     // the step the run was made with (a CollisionFraction or Stable step worked out
     // from the restart's particles could differ from the one worked out from the fill)
     loaded.scenario.time.dt = crate::scenario::DtSpec::Fixed(file.time.dt);
-    run_from(loaded, opts, Some((states, state, started_with)), None)
+    run_from(
+        loaded,
+        opts,
+        Start::Main(Box::new((states, state, started_with))),
+        None,
+    )
 }
 
 /// A resumed run's saved state and the scenario it was started with.
@@ -214,13 +230,28 @@ type Resumed = (
     serde_json::Value,
 );
 
-/// [`run`], or with `resumed` the continuation of a run from its state.
+/// Where a run starts.
+enum Start {
+    /// From the scenario.
+    Fresh,
+    /// From the last fill checkpoint of a run stopped during its fill.
+    Fill(Box<crate::fill_checkpoint::FillResume>),
+    /// From the restart file of a run stopped in its main run.
+    Main(Box<Resumed>),
+}
+
+/// [`run`], or the continuation of a stopped run from its state (`start`).
 fn run_from(
     loaded: LoadedScenario,
     opts: &RunOptions,
-    resumed: Option<Resumed>,
+    start: Start,
     custom_tester: Option<&dyn crate::testers::Tester>,
 ) -> anyhow::Result<Summary> {
+    let (resumed, mut fill_from) = match start {
+        Start::Fresh => (None, None),
+        Start::Fill(f) => (None, Some(*f)),
+        Start::Main(m) => (Some(*m), None),
+    };
     std::fs::create_dir_all(&opts.out).map_err(|e| {
         anyhow::anyhow!(
             "{}: cannot create the output folder: {e} (choose a writable --out)",
@@ -233,12 +264,26 @@ fn run_from(
     };
     let scenario = loaded.scenario.clone();
     let tester = custom_tester.or_else(|| crate::testers::of(&scenario));
-    let mut sim = Simulation::with_tester(loaded, tester)?;
-    let dt = sim.built.dt;
-    let mut log_file = match &resumed {
-        Some((_, s, _)) => LogWriter::resume(&opts.out.join("log.csv"), s.driver.log_rows)?,
-        None => LogWriter::create(&opts.out.join("log.csv"))?,
+    let mut sim = match &fill_from {
+        Some(f) => Simulation::resuming_fill(loaded, tester, (&f.restart_path, &f.restart))?,
+        None => Simulation::with_tester(loaded, tester)?,
     };
+    let dt = sim.built.dt;
+    let mut log_file = match (&resumed, &fill_from) {
+        (Some((_, s, _)), _) => LogWriter::resume(&opts.out.join("log.csv"), s.driver.log_rows)?,
+        (None, Some(f)) => {
+            let mut log = sim.world().resource_mut::<LogSeries>();
+            log.next = f.state.log_next;
+            log.last_row_time = f.state.log_last_row_time;
+            log.rows.clear();
+            LogWriter::resume(&opts.out.join("log.csv"), f.state.log_rows)?
+        }
+        (None, None) => LogWriter::create(&opts.out.join("log.csv"))?,
+    };
+    let restart_every = scenario
+        .output
+        .restart_interval
+        .map(|i| ((i / dt).round() as u64).max(1));
     let (mut states_file, resumed) = match resumed {
         Some((f, s, _)) => (Some(f), Some(s)),
         None => (None, None),
@@ -247,47 +292,57 @@ fn run_from(
     // Fill, settle, split.
     let mut fill = resumed.as_ref().and_then(|s| s.driver.fill.clone());
     // Ctrl-C during the fill: the bed is not settled, so the main run does not start and
-    // no restart file is written (a --resume then runs the scenario from the start, as
-    // for any run stopped before its first restart file)
+    // no restart file is written; the settle's checkpoint is (a --resume goes on
+    // settling from it)
     let mut fill_interrupted = false;
     if let ParticleSource::Fill(f) = &scenario.particles {
-        if sim.world().resource::<PhysicsSettings>().integrator == Integrator::Verlet {
+        if fill_from.is_none()
+            && sim.world().resource::<PhysicsSettings>().integrator == Integrator::Verlet
+        {
             sim.prime();
         }
         sim.world()
             .insert_resource(powdersim_systems::walls::stage::HoldKinematics(true));
-        let settled = sim.settle(&f.settle, opts);
-        fill_interrupted = opts.interrupt.load(Ordering::Relaxed);
-        sim.world()
-            .insert_resource(powdersim_systems::walls::stage::HoldKinematics(false));
-        let removed = f.split_height.map(|h| sim.split(h)).unwrap_or(0);
-        // the fill's own clock restarts at zero for the main run
-        {
+        let mut fill_states = fill_from.as_ref().map(|f| f.file.clone());
+        let resumed_at: Vec<f64> = fill_from
+            .as_ref()
+            .map(|f| {
+                let mut at = f.state.resumed_at.clone();
+                at.push(f.state.settle.step as f64 * dt);
+                at
+            })
+            .unwrap_or_default();
+        let from = fill_from.take().map(|f| f.state.settle);
+        let settle_checkpoint = |sim: &mut Simulation, progress: &SettleProgress| {
+            log_file.drain(sim.world())?;
             let w = sim.world();
-            let mut t = w.resource_mut::<SimTime>();
-            t.t = 0.0;
-            t.step = 0;
-            let mut log = w.resource_mut::<LogSeries>();
-            log.next = 0.0;
-            log.last_row_time = None;
-        }
-        log_file.drain(sim.world())?;
-        let path = opts.out.join("fill.restart.json");
-        // a step so the store and lists reflect the split before capturing
-        sim.world().resource_mut::<Priming>().0 = true;
-        sim.step();
-        sim.world().resource_mut::<Priming>().0 = false;
-        sim.write_restart(&path)?;
+            let log = w.resource::<LogSeries>();
+            let state = crate::fill_checkpoint::FillState {
+                sim_step: w.resource::<SimTime>().step,
+                settle: progress.clone(),
+                log_rows: log_file.rows,
+                log_next: log.next,
+                log_last_row_time: log.last_row_time,
+                resumed_at: resumed_at.clone(),
+            };
+            crate::fill_checkpoint::write_state(&opts.out, &started_with, &mut fill_states, state)?;
+            sim.write_restart(&opts.out.join(crate::fill_checkpoint::FILL_RESTART))
+        };
+        let settled =
+            sim.settle_resumable(&f.settle, opts, from, restart_every, settle_checkpoint)?;
+        fill_interrupted = opts.interrupt.load(Ordering::Relaxed);
+        let (removed, path) = if fill_interrupted {
+            // the bed stays as it was cut off, in the fill checkpoint
+            log_file.drain(sim.world())?;
+            (0, opts.out.join(crate::fill_checkpoint::FILL_RESTART))
+        } else {
+            (
+                finish_fill(&mut sim, &mut log_file, f.split_height, &opts.out, dt)?,
+                opts.out.join("fill.restart.json"),
+            )
+        };
         let particles = sim.particle_count();
         let (bed_top, bed_surface) = (sim.bed_top(), sim.bed_surface());
-        // tools that enter onto the settled bed (a blade lowered from above)
-        let pending = std::mem::take(&mut sim.built.pending_walls);
-        let physics = *sim.world().resource::<PhysicsSettings>();
-        for (i, body) in pending {
-            let loaded = sim.loaded.clone();
-            crate::app::spawn_wall(sim.world(), &loaded, i, body, &physics, dt)?;
-        }
-        sim.world().resource_mut::<ContactLists>().dirty = true;
         let report = FillReport {
             ended_by: settled.ended_by.name().into(),
             settle_time: settled.time,
@@ -298,6 +353,7 @@ fn run_from(
             bed_top,
             bed_surface,
             restart: path.display().to_string(),
+            resumed_at,
         };
         if opts.progress {
             println!("{}", fill_line(&report));
@@ -332,10 +388,6 @@ fn run_from(
         });
     }
     let steps_total = (scenario.time.duration / dt).round() as u64;
-    let restart_every = scenario
-        .output
-        .restart_interval
-        .map(|i| ((i / dt).round() as u64).max(1));
     let bar = progress_bar(opts.progress, steps_total, "running");
     let restart_path = opts.out.join("restart.json");
     sim.world().insert_resource(StageTimings::default());
@@ -414,18 +466,27 @@ fn run_from(
                 },
             );
             crate::resume::write(&opts.out, &started_with, &mut states_file, state)?;
-            sim.write_restart(&restart_path)
+            sim.write_restart(&restart_path)?;
+            // the main run goes on from its own restart file now
+            crate::fill_checkpoint::remove(&opts.out).map_err(|e| {
+                anyhow::anyhow!(
+                    "{}: cannot remove the fill checkpoint: {e}",
+                    opts.out.display()
+                )
+            })
         };
     // the other workers poll for the step's parallel loops instead of sleeping
+    if fill_interrupted {
+        status = "interrupted".into();
+        eprintln!(
+            "note: interrupted during the fill: the bed as it is now is in {} (not restart.json: an unsettled bed is no start for the main run); --resume goes on settling it",
+            opts.out.join(crate::fill_checkpoint::FILL_RESTART).display()
+        );
+    }
+    // the main run's steps (none after an interrupted fill)
+    let steps_to_run = if fill_interrupted { steps } else { steps_total };
     crate::workers::with_workers_polling(|| -> anyhow::Result<()> {
-        if fill_interrupted {
-            status = "interrupted".into();
-            eprintln!(
-                "note: interrupted during the fill: no restart file is written (an unsettled bed is not a state to continue from); --resume runs it from the start"
-            );
-            return Ok(());
-        }
-        while steps < steps_total {
+        while steps < steps_to_run {
             sim.step();
             steps += 1;
             particle_steps += n_now as f64;
@@ -499,7 +560,7 @@ fn run_from(
     // the last restart file (and its state) before the final log row, so that a run
     // resumed from it logs what an uninterrupted run logs
     if fill_interrupted {
-        // nothing to continue from (above)
+        // the fill checkpoint is what it goes on from (above)
     } else if !status.starts_with("failed") || output_failed {
         let written = checkpoint(
             &mut sim,
@@ -574,6 +635,46 @@ fn run_from(
     )
     .map_err(|e| e.context(context(&summary.status)))?;
     Ok(summary)
+}
+
+/// After a settle: the split, the clock back to zero for the main run, the bed written
+/// to `out`/fill.restart.json and the tools that enter after the fill spawned. Returns
+/// how many particles the split removed.
+fn finish_fill(
+    sim: &mut Simulation,
+    log_file: &mut LogWriter,
+    split_height: Option<f64>,
+    out: &Path,
+    dt: f64,
+) -> anyhow::Result<usize> {
+    sim.world()
+        .insert_resource(powdersim_systems::walls::stage::HoldKinematics(false));
+    let removed = split_height.map(|h| sim.split(h)).unwrap_or(0);
+    // the fill's own clock restarts at zero for the main run
+    {
+        let w = sim.world();
+        let mut t = w.resource_mut::<SimTime>();
+        t.t = 0.0;
+        t.step = 0;
+        let mut log = w.resource_mut::<LogSeries>();
+        log.next = 0.0;
+        log.last_row_time = None;
+    }
+    log_file.drain(sim.world())?;
+    // a step so the store and lists reflect the split before capturing
+    sim.world().resource_mut::<Priming>().0 = true;
+    sim.step();
+    sim.world().resource_mut::<Priming>().0 = false;
+    sim.write_restart(&out.join("fill.restart.json"))?;
+    // tools that enter onto the settled bed (a blade lowered from above)
+    let pending = std::mem::take(&mut sim.built.pending_walls);
+    let physics = *sim.world().resource::<PhysicsSettings>();
+    for (i, body) in pending {
+        let loaded = sim.loaded.clone();
+        crate::app::spawn_wall(sim.world(), &loaded, i, body, &physics, dt)?;
+    }
+    sim.world().resource_mut::<ContactLists>().dirty = true;
+    Ok(removed)
 }
 
 /// Appends log rows to log.csv as they are produced.

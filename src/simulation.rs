@@ -47,6 +47,19 @@ impl Simulation {
         })
     }
 
+    /// Builds the app for a scenario whose fill was cut off, from the restart file of
+    /// its last fill checkpoint (see [`crate::app::build_from`]).
+    pub fn resuming_fill(
+        loaded: LoadedScenario,
+        tester: Option<&dyn crate::testers::Tester>,
+        checkpoint: (&Path, &restart::RestartFile),
+    ) -> Result<Self, crate::scenario::ScenarioError> {
+        Ok(Simulation {
+            built: crate::app::build_from(&loaded, tester, Some(checkpoint))?,
+            loaded,
+        })
+    }
+
     /// The world.
     pub fn world(&mut self) -> &mut World {
         self.built.app.world_mut()
@@ -111,6 +124,24 @@ impl Simulation {
     /// threshold (after `min_time`) and, with `compaction_rate`, the bed surface has
     /// stopped moving over the compaction window; or until `max_time` passes.
     pub fn settle(&mut self, spec: &SettleSpec, opts: &RunOptions) -> SettleOutcome {
+        let no_checkpoints = |_: &mut Simulation, _: &SettleProgress| Ok(());
+        // without checkpoints nothing can fail
+        self.settle_resumable(spec, opts, None, None, no_checkpoints)
+            .unwrap_or_else(|_| unreachable!("a settle without checkpoints cannot fail"))
+    }
+
+    /// [`Simulation::settle`] continued from `from` (a settle cut off at a checkpoint;
+    /// None starts it), calling `checkpoint` every `every` settle steps and once more
+    /// when it is interrupted, so that a run stopped during its fill goes on from there.
+    /// A checkpoint's error ends the settle with it.
+    pub fn settle_resumable(
+        &mut self,
+        spec: &SettleSpec,
+        opts: &RunOptions,
+        from: Option<SettleProgress>,
+        every: Option<u64>,
+        mut checkpoint: impl FnMut(&mut Simulation, &SettleProgress) -> anyhow::Result<()>,
+    ) -> anyhow::Result<SettleOutcome> {
         let dt = self.built.dt;
         let check_every = ((spec.check_interval / dt).round() as u64).max(1);
         let max_steps = (spec.max_time / dt).ceil() as u64;
@@ -120,25 +151,38 @@ impl Simulation {
         });
         // min_time on the step grid, so the check is step ≥ ceil(min_time / dt)
         let min_time = (spec.min_time / dt).ceil() * dt;
-        let mut watch = SettleWatch::new(spec.mean_kinetic_energy, min_time, compaction);
+        let mut progress = from.unwrap_or_else(|| SettleProgress {
+            step: 0,
+            mean_kinetic_energy: None,
+            watch: SettleWatch::new(spec.mean_kinetic_energy, min_time, compaction),
+        });
         let bar = progress_bar(opts.progress, max_steps, "settling");
-        let mut step = 0u64;
+        bar.set_position(progress.step);
         let mut ended_by = SettleEnd::MaxTime;
-        let mut ke = f64::INFINITY;
+        let mut failed = None;
         crate::workers::with_workers_polling(|| {
-            while step < max_steps {
+            while progress.step < max_steps {
                 self.step();
-                step += 1;
+                progress.step += 1;
                 if opts.interrupt.load(Ordering::Relaxed) || self.halted().is_some() {
                     ended_by = SettleEnd::Interrupted;
+                    if self.halted().is_none() {
+                        // an interrupted settle is a sound state to go on from
+                        failed = checkpoint(self, &progress).err();
+                    }
                     break;
                 }
-                if step.is_multiple_of(check_every) {
-                    ke = self.mean_kinetic_energy();
-                    let level = watch.needs_surface().then(|| self.bed_level()).flatten();
-                    let end = watch.check(step as f64 * dt, ke, level);
-                    bar.set_position(step);
-                    bar.set_message(match watch.last_rate() {
+                if progress.step.is_multiple_of(check_every) {
+                    let ke = self.mean_kinetic_energy();
+                    progress.mean_kinetic_energy = Some(ke);
+                    let level = progress
+                        .watch
+                        .needs_surface()
+                        .then(|| self.bed_level())
+                        .flatten();
+                    let end = progress.watch.check(progress.step as f64 * dt, ke, level);
+                    bar.set_position(progress.step);
+                    bar.set_message(match progress.watch.last_rate() {
                         Some(r) => format!("mean KE {ke:.2e} J, compacting {:.2} %/s", 1e2 * r),
                         None => format!("mean KE {ke:.2e} J"),
                     });
@@ -147,15 +191,27 @@ impl Simulation {
                         break;
                     }
                 }
+                if every.is_some_and(|k| progress.step.is_multiple_of(k)) {
+                    if let Err(e) = checkpoint(self, &progress) {
+                        failed = Some(e);
+                        ended_by = SettleEnd::Interrupted;
+                        break;
+                    }
+                }
             }
         });
         bar.finish_and_clear();
-        SettleOutcome {
-            ended_by,
-            time: step as f64 * dt,
-            mean_kinetic_energy: self.mean_kinetic_energy().min(ke),
-            compaction_rate: watch.last_rate(),
+        if let Some(e) = failed {
+            return Err(e);
         }
+        Ok(SettleOutcome {
+            ended_by,
+            time: progress.step as f64 * dt,
+            mean_kinetic_energy: self
+                .mean_kinetic_energy()
+                .min(progress.mean_kinetic_energy.unwrap_or(f64::INFINITY)),
+            compaction_rate: progress.watch.last_rate(),
+        })
     }
 
     /// Removes particles whose centre is above `height`; returns how many.
@@ -287,6 +343,17 @@ pub struct SettleOutcome {
     /// Compaction rate over the last compaction window (the surface's speed over the
     /// bed's depth), 1/s (None without the compaction criterion).
     pub compaction_rate: Option<f64>,
+}
+
+/// How far a settle has gone: what a run stopped during its fill continues from.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct SettleProgress {
+    /// Settle steps done.
+    pub step: u64,
+    /// Mean kinetic energy per particle at the latest check, J (None before the first).
+    pub mean_kinetic_energy: Option<f64>,
+    /// The criteria and the surface heights seen so far.
+    pub watch: SettleWatch,
 }
 
 /// A progress bar for `len` steps labelled `what` (hidden when `show` is false).

@@ -391,12 +391,13 @@ fn a_killed_discharge_resumed_ends_as_the_uninterrupted_one() {
     assert!(!b["resumed_from"].as_array().unwrap().is_empty(), "{b}");
 }
 
-/// Ctrl-C during the fill leaves no restart file (an unsettled bed is no state to go on
-/// from) and `--resume` then runs the scenario from the start, fill included: it once
-/// wrote a restart at the first main-run step, and the resumed run discharged a bed that
-/// had settled for 0.04 s of its 0.15 s (bulk density 1014 instead of 1394 kg/m³).
+/// Ctrl-C during the fill leaves no main-run restart file (an unsettled bed is no state
+/// for the main run to start from) but a fill checkpoint, and `--resume` goes on settling
+/// from it: it once wrote a restart at the first main-run step, and the resumed run
+/// discharged a bed that had settled for 0.04 s of its 0.15 s (bulk density 1014
+/// instead of 1394 kg/m³). tests/fill_resume.rs checks the continued fill bit for bit.
 #[test]
-fn a_run_interrupted_in_its_fill_is_resumed_from_the_start() {
+fn a_run_interrupted_in_its_fill_goes_on_settling_when_resumed() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("run");
     let cmd = || {
@@ -439,5 +440,17 @@ fn a_run_interrupted_in_its_fill_is_resumed_from_the_start() {
     assert_eq!(
         s["fill"]["ended_by"], "max_time",
         "the resumed run did not fill: {s}"
+    );
+    assert_eq!(
+        s["fill"]["settle_time"]
+            .as_f64()
+            .map(|t| (0.4..0.4 + 1e-4).contains(&t)),
+        Some(true),
+        "the resumed fill did not settle to its max_time: {s}"
+    );
+    assert_eq!(
+        s["fill"]["resumed_at"].as_array().map(|a| a.len()),
+        Some(1),
+        "the fill was not continued from its checkpoint: {s}"
     );
 }

@@ -2,7 +2,7 @@
 //! run.json (the sweep's record) and scenario.json (what it was started with). The skip
 //! rule of a resumed sweep lives here: a completed run whose scenario is unchanged is
 //! skipped; an interrupted or unfinished one whose folder holds restart.json and
-//! run_state.json for the planned scenario is continued from them (`run --resume`, bit
+//! run_state.json (or a fill checkpoint) for the planned scenario is continued from them (`run --resume`, bit
 //! for bit the uninterrupted run: tests/resume.rs); any other is rerun from the start.
 //! The restart cadence (`output.restart_interval`) is left out of the comparison: it
 //! never changes a result, so adding it to a study keeps the rungs already completed.
@@ -136,14 +136,17 @@ fn stored_scenario_matches(run: &PlannedRun) -> bool {
 }
 
 /// Whether an unfinished run can be continued (`run --resume`) rather than rerun: its
-/// folder has restart.json and run_state.json and it ran exactly the planned scenario.
+/// folder has restart.json and run_state.json (or, stopped during its fill, a fill
+/// checkpoint: [`crate::fill_checkpoint`]) and it ran exactly the planned scenario.
 pub fn is_resumable(run: &PlannedRun) -> bool {
     let scenario_same = std::fs::read(run.dir.join(SCENARIO))
         .ok()
         .and_then(|b| serde_json::from_slice::<Value>(&b).ok())
         .is_some_and(|s| s == run.scenario);
+    let has_state = (run.dir.join("restart.json").exists()
+        && run.dir.join(crate::resume::RUN_STATE).exists())
+        || crate::fill_checkpoint::exists(&run.dir);
     scenario_same
-        && run.dir.join("restart.json").exists()
-        && run.dir.join(crate::resume::RUN_STATE).exists()
+        && has_state
         && !matches!(read_state(run), RunState::Completed(_) | RunState::Stale(_))
 }

@@ -4,11 +4,12 @@
 //! rate of its depth per second (the rate at which its packing fraction still changes).
 //! A plain state machine fed at each check.
 
+use serde::{Deserialize, Serialize};
 use std::collections::VecDeque;
 
 /// The compaction criterion: over the last `window` seconds the bed surface stayed
 /// within a band `rate` × `window` × the bed's depth high.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Compaction {
     /// Largest compaction rate allowed: the surface's speed over the bed's depth, 1/s
     /// (0.01 = the packing changes by 1 % per second).
@@ -75,7 +76,7 @@ pub struct BedLevel {
 }
 
 /// The settle criteria and the surface heights seen at the checks.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct SettleWatch {
     /// Mean kinetic energy per particle below which the bed may count as settled, J.
     pub mean_kinetic_energy: f64,
