@@ -195,7 +195,8 @@ pub fn bench_scenario(n: usize, seed: u64, blade: bool) -> Scenario {
         guards: Default::default(),
         output: OutputSpec {
             log_interval: 0.0,
-            restart_interval: None,
+            // a wide bed's pour takes hours: checkpointed, so a stopped one goes on
+            restart_interval: (n > VESSEL_BED).then_some(0.01),
             vtk: None,
             ensight: None,
         },
@@ -253,7 +254,23 @@ pub fn settled_bed(n: usize, seed: u64, blade: bool, progress: bool) -> anyhow::
         progress,
         interrupt: Default::default(),
     };
-    crate::run::run(loaded, &opts)?;
+    // a pour stopped midway (a wide bed's) goes on from its fill checkpoint
+    let summary = if crate::fill_checkpoint::exists(&opts.out) {
+        eprintln!(
+            "bench: continuing the pour from its fill checkpoint in {}",
+            opts.out.display()
+        );
+        crate::run::resume(loaded, &opts)?
+    } else {
+        crate::run::run(loaded, &opts)?
+    };
+    if summary.status != "completed" {
+        anyhow::bail!(
+            "{}: the bench bed's pour ended '{}' (run the bench again to go on)",
+            opts.out.display(),
+            summary.status
+        );
+    }
     std::fs::copy(opts.out.join("fill.restart.json"), &path)?;
     Ok(path)
 }
