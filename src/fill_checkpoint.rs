@@ -11,7 +11,6 @@
 //! (tests/fill_resume.rs).
 
 use crate::io::write_atomic;
-use crate::resume::first_difference;
 use crate::scenario::ScenarioError;
 use crate::simulation::SettleProgress;
 use powdersim_systems::restart::RestartFile;
@@ -84,10 +83,7 @@ pub fn write_state(
         scenario: scenario.clone(),
         states: Vec::new(),
     });
-    f.states.push(state);
-    if f.states.len() > 2 {
-        f.states.remove(0);
-    }
+    crate::resume::keep_last_two(&mut f.states, state);
     write_atomic(&dir.join(FILL_STATE), &serde_json::to_vec(f)?)?;
     Ok(())
 }
@@ -112,21 +108,12 @@ pub fn read(dir: &Path, scenario: &Value) -> Result<FillResume, ScenarioError> {
             path.display()
         ))
     })?;
-    if file.format != FORMAT {
-        return Err(ScenarioError(format!(
-            "{}: format {:?} is not {FORMAT:?} ({fix})",
-            path.display(),
-            file.format
-        )));
-    }
-    if file.scenario != *scenario {
-        let field = first_difference(&file.scenario, scenario).unwrap_or_default();
-        return Err(ScenarioError(format!(
-            "{}: the run was started with another scenario (first difference at {field}): resume with the same \
-             scenario file and --set options as the first start, or {fix}",
-            path.display()
-        )));
-    }
+    crate::resume::check_origin(
+        &path,
+        (&file.format, FORMAT),
+        (&file.scenario, scenario),
+        fix,
+    )?;
     let step = restart.time.step;
     let state = file
         .states

@@ -137,12 +137,18 @@ pub fn write(
         scenario: scenario.clone(),
         states: Vec::new(),
     });
-    f.states.push(state);
-    if f.states.len() > 2 {
-        f.states.remove(0);
-    }
+    keep_last_two(&mut f.states, state);
     write_atomic(&dir.join(RUN_STATE), &serde_json::to_vec(f)?)?;
     Ok(())
+}
+
+/// Adds `state` to `states`, keeping the one before it: a kill between a state file and
+/// its restart file still finds the state of the restart file on disk.
+pub fn keep_last_two<T>(states: &mut Vec<T>, state: T) {
+    states.push(state);
+    if states.len() > 2 {
+        states.remove(0);
+    }
 }
 
 /// Reads DIR/run_state.json for a restart file at `sim_step`, checking that it belongs
@@ -167,21 +173,12 @@ pub fn read(
             path.display()
         ))
     })?;
-    if file.format != FORMAT {
-        return Err(ScenarioError(format!(
-            "{}: format {:?} is not {FORMAT:?} ({fix})",
-            path.display(),
-            file.format
-        )));
-    }
-    if file.scenario != *scenario {
-        let field = first_difference(&file.scenario, scenario).unwrap_or_default();
-        return Err(ScenarioError(format!(
-            "{}: the run was started with another scenario (first difference at {field}): resume with the same \
-             scenario file and --set options as the first start, or {fix}",
-            path.display()
-        )));
-    }
+    check_origin(
+        &path,
+        (&file.format, FORMAT),
+        (&file.scenario, scenario),
+        fix,
+    )?;
     let state = file
         .states
         .iter()
@@ -196,6 +193,32 @@ pub fn read(
             file.states.iter().map(|s| s.sim_step).collect::<Vec<_>>()
         ))),
     }
+}
+
+/// Checks that the state file at `path` has the `(found, expected)` format and was
+/// written by a run of `(stored, scenario)`: the same scenario as the one resumed. Errors
+/// name the file, the first field that differs and `fix`.
+pub fn check_origin(
+    path: &Path,
+    (format, expected): (&str, &str),
+    (stored, scenario): (&Value, &Value),
+    fix: &str,
+) -> Result<(), ScenarioError> {
+    if format != expected {
+        return Err(ScenarioError(format!(
+            "{}: format {format:?} is not {expected:?} ({fix})",
+            path.display()
+        )));
+    }
+    if stored != scenario {
+        let field = first_difference(stored, scenario).unwrap_or_default();
+        return Err(ScenarioError(format!(
+            "{}: the run was started with another scenario (first difference at {field}): resume with the same \
+             scenario file and --set options as the first start, or {fix}",
+            path.display()
+        )));
+    }
+    Ok(())
 }
 
 /// The path of the first field where two JSON values differ, e.g. `time.duration`.

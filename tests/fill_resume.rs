@@ -106,6 +106,19 @@ fn a_fill_stopped_midway_is_continued_to_the_uninterrupted_result_bit_for_bit() 
                 "the fill always ended before it could be stopped"
             );
         }
+        if signal == "-INT" {
+            // the same folder with another scenario is refused, naming the field
+            let other = command(&stopped)
+                .args(["--set", "time.duration=0.07", "--resume"])
+                .output()
+                .unwrap();
+            assert!(!other.status.success());
+            let err = String::from_utf8_lossy(&other.stderr);
+            assert!(
+                err.contains("fill_state.json") && err.contains("time.duration"),
+                "{err}"
+            );
+        }
         let st = command(&stopped).arg("--resume").output().unwrap();
         assert!(
             st.status.success(),
