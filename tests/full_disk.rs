@@ -1,6 +1,8 @@
-//! A full disk (issue 18, item 4): a run whose output folder is a 400 KiB tmpfs fills it
-//! with its VTK frames. It must stop with a clear error naming the file and the cause,
-//! and leave every file it wrote whole (CSV rows complete, JSON and VTK files closed),
+//! A full disk (issue 18, item 4): a run whose output folder is an 800 KiB tmpfs fills it
+//! with its VTK frames (400 KiB until the fill was checkpointed: its checkpoint, kept
+//! until the main run's first restart file, then filled the disk before the first frame).
+//! It must stop with a clear error naming the file and the cause, and leave every file
+//! it wrote whole (CSV rows complete, JSON and VTK files closed),
 //! and a restart file that reads wherever it had room for one. Needs `mount -t tmpfs`
 //! (root, as on this project's machines and CI); where mounting is refused it says so and
 //! checks nothing.
@@ -81,7 +83,7 @@ fn check_whole(p: &Path) {
 #[test]
 fn a_full_disk_stops_the_run_with_a_clear_error_and_whole_files() {
     let scratch = tempfile::tempdir().unwrap();
-    let Some(fs) = Tmpfs::mount(&scratch.path().join("tiny"), "400k") else {
+    let Some(fs) = Tmpfs::mount(&scratch.path().join("tiny"), "800k") else {
         eprintln!("skipped: this machine does not allow mounting a tmpfs");
         return;
     };
