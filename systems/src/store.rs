@@ -121,6 +121,17 @@ impl<'a, T> DisjointSlice<'a, T> {
         unsafe { *self.ptr.add(i) = v };
     }
 
+    /// The pointer to index `i`, for reads spanning several indices.
+    ///
+    /// # Safety
+    /// `i` must be at most the wrapped slice's length; what is read or written through
+    /// the pointer falls under [`DisjointSlice::write_unchecked`]'s contract.
+    #[inline(always)]
+    pub unsafe fn ptr_at(&self, i: usize) -> *mut T {
+        debug_assert!(i <= self.len);
+        unsafe { self.ptr.add(i) }
+    }
+
     /// Mutable access to index `i` without the bounds check.
     ///
     /// # Safety

@@ -111,9 +111,15 @@ pub fn pair_pass_with_rolling(
     } else {
         list.row_sum.clear();
     }
+    // one material for all: a fold rather than a search, so that it vectorises
+    let uniform = store.material.first().and_then(|&m0| {
+        let mixed = store.material.iter().fold(0u16, |acc, &m| acc | (m ^ m0));
+        (mixed == 0).then(|| table.get(m0, m0))
+    });
     let ctx = LaneContext {
         store,
         table,
+        uniform,
         partner: &list.partner,
         damping: &list.damping,
         spring: DisjointSlice::new(&mut list.spring),
@@ -136,62 +142,61 @@ pub fn pair_pass_with_rolling(
     let list_touching =
         opt.row_sums || rolling.is_some_and(|s| s.model == RollingModel::ConstantTorque);
     let tasks = rows.div_ceil(ROWS_PER_TASK);
+    let partner = &list.partner;
     let per_task: Vec<(f64, Vec<(u32, u32)>)> = (0..tasks)
         .into_par_iter()
         .map(|t| {
-            let mut touched = Vec::new();
-            let mut max_ratio = 0.0f64;
-            let mut queue = [(0u32, 0u32); QUEUE];
-            let mut queued = 0usize;
             let r0 = t * ROWS_PER_TASK;
             let r1 = (r0 + ROWS_PER_TASK).min(rows);
+            let task_pairs = row_start[r0] as usize..row_start[r1] as usize;
+            // every partner this task reads is a particle: what makes the unchecked
+            // sphere reads below sound
+            let top = partner[task_pairs].iter().copied().max().unwrap_or(0);
+            assert!((top as usize) < rows, "a pair's partner is not a particle");
+            let mut touched = Vec::new();
+            let mut max_ratio = 0.0f64;
+            // a full run of QUEUE pairs plus the spill of the group that filled it
+            let mut queue = [(0u32, 0u32); QUEUE + LANES];
+            let mut queued = 0usize;
             for i in r0..r1 {
                 if let Some(sums) = &ctx.row_sum {
                     // SAFETY: row i is this task's.
                     unsafe { sums.write(i, PairResult::default()) };
                 }
                 let [x, y, z, r] = sphere[i].to_array();
-                // [x, y, z, −R]: one subtraction gives d = xj − xi and Ri + Rj
-                let centre_minus_radius = f64x4::from_array([x, y, z, -r]);
-                for k in row_start[i] as usize..row_start[i + 1] as usize {
-                    // SAFETY: k < row_start[i + 1] <= every per-pair array's length
-                    // (checked above).
-                    let j = unsafe { *ctx.partner.get_unchecked(k) } as usize;
-                    // checked: this is where j is first read, so j < rows from here on
-                    let [dx, dy, dz, rsum] = (sphere[j] - centre_minus_radius).to_array();
-                    let touches = dx * dx + dy * dy + dz * dz < rsum * rsum;
-                    // SAFETY: pair k belongs to row i, which only this task visits, and
-                    // k is in bounds (above).
-                    unsafe {
-                        let was = touching.get_mut_unchecked(k);
-                        // rare without cohesion: contacts seldom open or close. Bitwise,
-                        // not short-circuit: a branch on `touches` alone would be
-                        // mispredicted for half the candidates.
-                        if (touches ^ *was) | (clear_separated & !touches) {
-                            *was = touches;
-                            if !touches {
-                                // zeros keep the gather branch-free
-                                ctx.spring.write_unchecked(k, Vec3::ZERO);
-                                ctx.result.write_unchecked(k, PairResult::default());
-                                if let Some(r) = &ctx.rolling {
-                                    r.couple.write_unchecked(k, Vec3::ZERO);
-                                    if matches!(r.settings.model, RollingModel::Epsd(_)) {
-                                        r.spring.write_unchecked(k, Vec3::ZERO);
-                                    }
-                                }
-                            }
-                        }
+                let centre = [x, y, z, -r].map(f64x4::splat);
+                let (k1, mut k) = (row_start[i + 1] as usize, row_start[i] as usize);
+                while k < k1 {
+                    let n = (k1 - k).min(LANES);
+                    // SAFETY: pairs k..k + n are row i's (this task's), in bounds of every
+                    // per-pair array (checked above), and their partners are particles.
+                    let active = (1 << n) - 1;
+                    let touches =
+                        unsafe { candidate_lanes(partner, sphere, centre, k, n) } & active;
+                    // SAFETY: as above.
+                    let was = unsafe { touching_flags(&touching, k, n) };
+                    let reset = if clear_separated { !touches } else { 0 };
+                    // rare without cohesion: contacts seldom open or close
+                    let changed = ((touches ^ was) | reset) & active;
+                    if changed != 0 {
+                        // SAFETY: as above.
+                        unsafe { ctx.update_flags(&touching, k, n, touches, changed) };
                     }
-                    queue[queued] = (k as u32, i as u32);
-                    queued += usize::from(touches);
-                    if queued == QUEUE {
+                    // branch-free: every lane is written, the touching ones kept
+                    for l in 0..LANES {
+                        queue[queued] = ((k + l) as u32, i as u32);
+                        queued += ((touches >> l) & 1) as usize;
+                    }
+                    if queued >= QUEUE {
                         if list_touching {
-                            touched.extend_from_slice(&queue);
+                            touched.extend_from_slice(&queue[..QUEUE]);
                         }
                         // SAFETY: the queued pairs are rows of this task.
-                        max_ratio = max_ratio.max(unsafe { ctx.run(&queue) });
-                        queued = 0;
+                        max_ratio = max_ratio.max(unsafe { ctx.run(&queue[..QUEUE]) });
+                        queue.copy_within(QUEUE..queued, 0);
+                        queued -= QUEUE;
                     }
+                    k += n;
                 }
             }
             if list_touching {
@@ -210,10 +215,63 @@ pub fn pair_pass_with_rolling(
     max_ratio
 }
 
+/// Bits 0..n: which of the `n` (at most four) candidate pairs from `k` on touch the
+/// particle whose sphere gave `centre` (`[x, y, z, −R]`, each splat): |xj − xi| <
+/// Ri + Rj, computed as the scalar test would be, bit for bit. Spare lanes repeat the
+/// last pair; their bits are left for the caller to mask.
+///
+/// # Safety
+/// `k + n` must not pass `partner`'s length, and those pairs' partners must index
+/// `sphere`.
+#[inline(always)]
+unsafe fn candidate_lanes(
+    partner: &[u32],
+    sphere: &[f64x4],
+    centre: [f64x4; 4],
+    k: usize,
+    n: usize,
+) -> u32 {
+    // SAFETY: the caller's contract.
+    let js: [usize; LANES] =
+        std::array::from_fn(|l| unsafe { *partner.get_unchecked(k + l.min(n - 1)) } as usize);
+    let [xj, yj, zj, rj] = f64x4::transpose(std::array::from_fn(|l| unsafe {
+        *sphere.get_unchecked(js[l])
+    }));
+    let [cx, cy, cz, neg_r] = centre;
+    let (dx, dy, dz, rsum) = (xj - cx, yj - cy, zj - cz, rj - neg_r);
+    (dx * dx + dy * dy + dz * dz)
+        .simd_lt(rsum * rsum)
+        .to_bitmask()
+}
+
+/// Bits 0..n: the touching flags of pairs `k..k + n` (n at most four).
+///
+/// # Safety
+/// The pairs must be in bounds and belong to rows only the calling task visits.
+#[inline(always)]
+unsafe fn touching_flags(touching: &DisjointSlice<bool>, k: usize, n: usize) -> u32 {
+    if n == LANES {
+        // SAFETY: the four flags are in bounds and this task's; a bool is one byte, 0
+        // or 1, so the four read as one u32 hold bits 0, 8, 16, 24.
+        let v = unsafe { (touching.ptr_at(k) as *const u32).read_unaligned() };
+        // each flag's bit moved to bits 24..28 (bit 8l times 2^(24 − 7l)); the other
+        // products land on bits 3, 10, 11, 17, 18 and 19, so nothing carries into them
+        (v.wrapping_mul(0x0102_0408) >> 24) & 0xf
+    } else {
+        // SAFETY: the caller's contract.
+        (0..n).fold(0, |bits, l| {
+            bits | (u32::from(unsafe { *touching.get_mut_unchecked(k + l) }) << l)
+        })
+    }
+}
+
 /// What the lane pass reads and writes.
 struct LaneContext<'a> {
     store: &'a ParticleStore,
     table: &'a PairTable,
+    /// The pair parameters when every particle is of one material (then no lane looks
+    /// its pair up).
+    uniform: Option<&'a PairParams>,
     partner: &'a [u32],
     damping: &'a [f64],
     spring: DisjointSlice<'a, Vec3>,
@@ -247,6 +305,40 @@ enum RollingLanesOut {
 }
 
 impl LaneContext<'_> {
+    /// Sets the touching flags of the pairs in `changed` (bits of pairs `k..k + n`) to
+    /// `touches`, and zeroes the results of those now apart (zeros keep the gather
+    /// branch-free).
+    ///
+    /// # Safety
+    /// The pairs must be in bounds and belong to rows only the calling task visits.
+    unsafe fn update_flags(
+        &self,
+        touching: &DisjointSlice<bool>,
+        k: usize,
+        n: usize,
+        touches: u32,
+        changed: u32,
+    ) {
+        for l in (0..n).filter(|l| (changed >> l) & 1 == 1) {
+            let now = (touches >> l) & 1 == 1;
+            let k = k + l;
+            // SAFETY: the caller's contract.
+            unsafe {
+                touching.write_unchecked(k, now);
+                if !now {
+                    self.spring.write_unchecked(k, Vec3::ZERO);
+                    self.result.write_unchecked(k, PairResult::default());
+                    if let Some(r) = &self.rolling {
+                        r.couple.write_unchecked(k, Vec3::ZERO);
+                        if matches!(r.settings.model, RollingModel::Epsd(_)) {
+                            r.spring.write_unchecked(k, Vec3::ZERO);
+                        }
+                    }
+                }
+            }
+        }
+    }
+
     /// Runs the contact law on the queued `(pair, row)` entries, adding each result to
     /// its row's sum in queue (pair) order; returns their largest overlap ratio.
     ///
@@ -256,61 +348,72 @@ impl LaneContext<'_> {
         let mut max_ratio = 0.0f64;
         for group in queue.chunks(LANES) {
             // a short last group repeats its first entry in the spare lanes
-            let entry = |l: usize| group.get(l).copied().unwrap_or(group[0]);
-            let lanes: [(usize, usize); LANES] = std::array::from_fn(|l| {
-                let (k, i) = entry(l);
+            let lanes = std::array::from_fn(|l| {
+                let (k, i) = group.get(l).copied().unwrap_or(group[0]);
                 (k as usize, i as usize)
             });
-            let (input, js, params) = self.gather(&lanes);
-            let out = lsd_pair_lanes(
-                &input,
-                self.opt.spring_dt,
-                self.opt.clamp_tension,
-                self.opt.hertz,
-            );
-            let (force, moment, spring) = (
-                out.force.to_vecs(),
-                out.moment.to_vecs(),
-                out.spring.to_vecs(),
-            );
-            let normal_force = out.normal_force.to_array();
-            max_ratio = max_ratio.max(out.overlap_ratio.reduce_max());
             // SAFETY: the caller's contract.
-            let rolling = self.rolling.as_ref().map(|roll| unsafe {
-                self.rolling_lanes(roll, &input, (&lanes, &js, &params), out.normal_force)
-            });
-            for (l, &(k, i)) in lanes.iter().enumerate().take(group.len()) {
-                let r = PairResult {
-                    force: force[l],
-                    moment: moment[l],
-                    normal_force: normal_force[l],
-                };
-                // SAFETY: the caller's contract (pair k is in row i, one of the task's;
-                // both in bounds, as pair_pass_with_rolling checked).
-                unsafe {
-                    if let Some(sums) = &self.row_sum {
-                        let acc = sums.get_mut_unchecked(i);
-                        acc.force += r.force;
-                        acc.moment += r.moment;
-                        acc.normal_force += r.normal_force;
+            max_ratio = max_ratio.max(unsafe { self.run_group(&lanes, group.len()) });
+        }
+        max_ratio
+    }
+
+    /// [`LaneContext::run`] on one group of four `(pair, row)` entries, of which the
+    /// first `used` are queued pairs (the rest repeat one of them and are not written).
+    ///
+    /// # Safety
+    /// As [`LaneContext::run`].
+    #[inline(always)]
+    unsafe fn run_group(&self, lanes: &[(usize, usize); LANES], used: usize) -> f64 {
+        // SAFETY: the caller's contract.
+        let (input, js, params) = unsafe { self.gather(lanes) };
+        let out = lsd_pair_lanes(
+            &input,
+            self.opt.spring_dt,
+            self.opt.clamp_tension,
+            self.opt.hertz,
+        );
+        let (force, moment, spring) = (
+            out.force.to_vecs(),
+            out.moment.to_vecs(),
+            out.spring.to_vecs(),
+        );
+        let normal_force = out.normal_force.to_array();
+        // SAFETY: the caller's contract.
+        let rolling = self.rolling.as_ref().map(|roll| unsafe {
+            self.rolling_lanes(roll, &input, (lanes, &js, &params), out.normal_force)
+        });
+        for (l, &(k, i)) in lanes.iter().enumerate().take(used) {
+            let r = PairResult {
+                force: force[l],
+                moment: moment[l],
+                normal_force: normal_force[l],
+            };
+            // SAFETY: the caller's contract (pair k is in row i, one of the task's; both
+            // in bounds, as pair_pass_with_rolling checked).
+            unsafe {
+                if let Some(sums) = &self.row_sum {
+                    let acc = sums.get_mut_unchecked(i);
+                    acc.force += r.force;
+                    acc.moment += r.moment;
+                    acc.normal_force += r.normal_force;
+                }
+                self.spring.write_unchecked(k, spring[l]);
+                self.result.write_unchecked(k, r);
+                match (&self.rolling, &rolling) {
+                    (Some(roll), Some(RollingLanesOut::Couples(couple, spring))) => {
+                        roll.couple.write_unchecked(k, couple[l]);
+                        roll.spring.write_unchecked(k, spring[l]);
                     }
-                    self.spring.write_unchecked(k, spring[l]);
-                    self.result.write_unchecked(k, r);
-                    match (&self.rolling, &rolling) {
-                        (Some(roll), Some(RollingLanesOut::Couples(couple, spring))) => {
-                            roll.couple.write_unchecked(k, couple[l]);
-                            roll.spring.write_unchecked(k, spring[l]);
-                        }
-                        (Some(roll), Some(RollingLanesOut::Frames(w, limit))) => {
-                            roll.couple.write_unchecked(k, w[l]);
-                            roll.limit.write_unchecked(k, limit[l]);
-                        }
-                        _ => {}
+                    (Some(roll), Some(RollingLanesOut::Frames(w, limit))) => {
+                        roll.couple.write_unchecked(k, w[l]);
+                        roll.limit.write_unchecked(k, limit[l]);
                     }
+                    _ => {}
                 }
             }
         }
-        max_ratio
+        out.overlap_ratio.reduce_max()
     }
 
     /// The rolling part of four pairs whose LSD lanes gave `normal_force`: EPSD's couples
@@ -322,11 +425,7 @@ impl LaneContext<'_> {
         &self,
         roll: &LaneRolling,
         input: &PairLanes,
-        (lanes, js, params): (
-            &[(usize, usize); LANES],
-            &[usize; LANES],
-            &[&PairParams; LANES],
-        ),
+        (lanes, js, params): (&[(usize, usize); LANES], &[usize; LANES], &LaneParams),
         normal_force: f64x4,
     ) -> RollingLanesOut {
         let s = self.store;
@@ -351,8 +450,8 @@ impl LaneContext<'_> {
                 (input.ri, input.rj),
                 input.d,
             ),
-            mu_r: num4(|l| params[l].mu_r),
-            muc_r: num4(|l| params[l].muc_r),
+            mu_r: params.mu_r,
+            muc_r: params.muc_r,
             cohesion: f64x4::ZERO,
             normal_force,
         };
@@ -380,23 +479,28 @@ impl LaneContext<'_> {
     ///
     /// # Safety
     /// As [`LaneContext::run`]: the springs read belong to the task's rows.
-    unsafe fn gather<'t>(
-        &'t self,
+    #[inline(always)]
+    unsafe fn gather(
+        &self,
         lanes: &[(usize, usize); LANES],
-    ) -> (PairLanes, [usize; LANES], [&'t PairParams; LANES]) {
+    ) -> (PairLanes, [usize; LANES], LaneParams) {
         let s = self.store;
-        // the LSD constant, or the Hertz–Mindlin factor the lanes scale by sqrt(R* δ)
-        let hertz = self.opt.hertz;
-        let pick = |lsd: f64, hm: f64| if hertz { hm } else { lsd };
         // SAFETY (every unchecked read below): rows i and partners j are below the store's
         // length and pairs k below the list's, as pair_pass_with_rolling checked once
         // and the candidate loop checked each j.
-        let at = |v: &'t [Vec3], i: usize| unsafe { *v.get_unchecked(i) };
+        let at = |v: &[Vec3], i: usize| unsafe { *v.get_unchecked(i) };
         let js: [usize; LANES] =
             std::array::from_fn(|l| unsafe { *self.partner.get_unchecked(lanes[l].0) } as usize);
-        let material = |i: usize| unsafe { *s.material.get_unchecked(i) };
-        let params: [_; LANES] =
-            std::array::from_fn(|l| self.table.get(material(lanes[l].1), material(js[l])));
+        let params = match self.uniform {
+            Some(p) => LaneParams::splat(p, self.opt.hertz),
+            None => {
+                let material = |i: usize| unsafe { *s.material.get_unchecked(i) };
+                LaneParams::of(
+                    std::array::from_fn(|l| self.table.get(material(lanes[l].1), material(js[l]))),
+                    self.opt.hertz,
+                )
+            }
+        };
         let sphere = |i: usize| unsafe { *s.sphere.get_unchecked(i) };
         let [xi, yi, zi, ri] = f64x4::transpose(std::array::from_fn(|l| sphere(lanes[l].1)));
         let [xj, yj, zj, rj] = f64x4::transpose(std::array::from_fn(|l| sphere(js[l])));
@@ -412,15 +516,48 @@ impl LaneContext<'_> {
             wj: vec4(|l| at(&s.omega, js[l])),
             ri,
             rj,
-            kn: num4(|l| pick(params[l].kn, params[l].hertz_kn_factor)),
+            kn: params.kn,
             cn: num4(|l| unsafe { *self.damping.get_unchecked(lanes[l].0) }),
-            kt: num4(|l| pick(params[l].kt, params[l].hertz_kt_factor)),
-            ct_over_cn: num4(|l| pick(params[l].ct_over_cn, params[l].hertz_ct_over_cn)),
-            mu: num4(|l| params[l].mu),
+            kt: params.kt,
+            ct_over_cn: params.ct_over_cn,
+            mu: params.mu,
             // SAFETY: the caller's contract (the spring of pair k is this task's).
             spring: vec4(|l| unsafe { *self.spring.get_mut_unchecked(lanes[l].0) }),
         };
         (input, js, params)
+    }
+}
+
+/// The pair parameters of four lanes: the LSD constants, or the Hertz–Mindlin factors
+/// the lanes scale by sqrt(R* δ).
+struct LaneParams {
+    kn: f64x4,
+    kt: f64x4,
+    ct_over_cn: f64x4,
+    mu: f64x4,
+    mu_r: f64x4,
+    muc_r: f64x4,
+}
+
+impl LaneParams {
+    /// Lane `l` from `params[l]`.
+    #[inline(always)]
+    fn of(params: [&PairParams; LANES], hertz: bool) -> Self {
+        let pick = |lsd: f64, hm: f64| if hertz { hm } else { lsd };
+        LaneParams {
+            kn: num4(|l| pick(params[l].kn, params[l].hertz_kn_factor)),
+            kt: num4(|l| pick(params[l].kt, params[l].hertz_kt_factor)),
+            ct_over_cn: num4(|l| pick(params[l].ct_over_cn, params[l].hertz_ct_over_cn)),
+            mu: num4(|l| params[l].mu),
+            mu_r: num4(|l| params[l].mu_r),
+            muc_r: num4(|l| params[l].muc_r),
+        }
+    }
+
+    /// Every lane from `p` (all particles of one material).
+    #[inline(always)]
+    fn splat(p: &PairParams, hertz: bool) -> Self {
+        Self::of([p; LANES], hertz)
     }
 }
 

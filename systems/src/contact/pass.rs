@@ -200,17 +200,60 @@ fn gather_listed(
             .for_each(|(i, (f, m, nf))| seed(i, f, m, nf));
     }
     // the columns: each touching pair at its partner, in increasing pair index (the
-    // order of every column of col_pair)
-    for &(k, _) in pairs.touching_pairs.iter().flatten() {
-        let k = k as usize;
-        let j = pairs.partner[k] as usize;
-        let r = &pairs.result[k];
-        force[j] -= r.force;
-        torque[j] += r.moment;
-        normal_force[j] += r.normal_force;
-        if couples {
-            couple[j] -= pairs.couple[k];
+    // order of every column of col_pair); one task per range of partners, each reading
+    // every listed pair and keeping those whose partner is in its range, so any split
+    // gives each partner the same sum
+    let listed = &pairs.touching_pairs;
+    let per_pair = [pairs.partner.len(), pairs.result.len()]
+        .into_iter()
+        .chain(couples.then_some(pairs.couple.len()))
+        .min()
+        .unwrap_or(0);
+    assert!(
+        listed
+            .iter()
+            .flatten()
+            .all(|&(k, _)| (k as usize) < per_pair),
+        "a listed touching pair is beyond the pair list"
+    );
+    let n = force.len();
+    assert!(
+        torque.len() == n && normal_force.len() == n && (!couples || couple.len() == n),
+        "ParticleStore arrays differ in length"
+    );
+    let scatter = |j0: usize, f: &mut [Vec3], m: &mut [Vec3], nf: &mut [f64], c: &mut [Vec3]| {
+        let len = f.len();
+        for &(k, _) in listed.iter().flatten() {
+            let k = k as usize;
+            // SAFETY (each unchecked access): k is within the per-pair arrays (checked
+            // above), o below the range's length, which f, m, nf and (with couples) c share.
+            unsafe {
+                let o = (*pairs.partner.get_unchecked(k) as usize).wrapping_sub(j0);
+                if o >= len {
+                    continue;
+                }
+                let r = pairs.result.get_unchecked(k);
+                *f.get_unchecked_mut(o) -= r.force;
+                *m.get_unchecked_mut(o) += r.moment;
+                *nf.get_unchecked_mut(o) += r.normal_force;
+                if couples {
+                    *c.get_unchecked_mut(o) -= *pairs.couple.get_unchecked(k);
+                }
+            }
         }
+    };
+    let per = scatter_range_len(n);
+    let parts = force
+        .par_chunks_mut(per)
+        .zip(torque.par_chunks_mut(per))
+        .zip(normal_force.par_chunks_mut(per))
+        .enumerate();
+    if couples {
+        parts
+            .zip(couple.par_chunks_mut(per))
+            .for_each(|((p, ((f, m), nf)), c)| scatter(p * per, f, m, nf, c));
+    } else {
+        parts.for_each(|(p, ((f, m), nf))| scatter(p * per, f, m, nf, &mut []));
     }
     // the radii, then the walls
     let finish = |i: usize, f: &mut Vec3, t: &mut Vec3, nf: &mut f64, mut c: Option<&mut Vec3>| {
@@ -243,6 +286,14 @@ fn gather_listed(
             .with_min_len(1024)
             .for_each(|(i, (f, t, nf))| finish(i, f, t, nf, None));
     }
+}
+
+/// The length of each range of particles that a scatter over a list gives one task: the
+/// particles split evenly over the worker threads (at most eight ranges). The ranges
+/// change the work per task, never a sum: each particle still takes its entries in
+/// list order.
+pub(crate) fn scatter_range_len(n: usize) -> usize {
+    n.div_ceil(rayon::current_num_threads().clamp(1, 8)).max(1)
 }
 
 /// Sums the reactions of every wall entry into each body's load (sequential, fixed order).

@@ -19,6 +19,7 @@ use super::epsd::{
 use super::epsd_lanes::epsd_pair_lanes;
 use super::lanes::LANES;
 use super::pair_pass::{num4, vec4};
+use super::pass::scatter_range_len;
 use super::rolling::{rolling_couple, wall_secant_kn};
 use super::rolling_lanes::RollingPairLanes;
 use crate::material::{PairParams, PairTable};
@@ -146,21 +147,43 @@ fn contact_counts(pairs: &PairList, walls: &WallList, n: usize) -> Vec<f64> {
 
 /// [`contact_counts`] from the touching pairs the pair pass listed
 /// (`PairList::touching_pairs`) and the wall entries: each listed pair counted at both its
-/// particles, each touching wall entry at its particle. Serial: a few thousand
-/// increments, less than a sweep of every candidate.
+/// particles, each touching wall entry at its particle. One task per range of particles
+/// ([`scatter_range_len`]), each reading every listed pair and counting those of its
+/// range: integers, so the split changes nothing.
 fn listed_contact_counts(pairs: &PairList, walls: &WallList, n: usize) -> Vec<f64> {
-    let mut tally = vec![0u32; n];
-    for &(k, i) in pairs.touching_pairs.iter().flatten() {
-        tally[i as usize] += 1;
-        tally[pairs.partner[k as usize] as usize] += 1;
-    }
-    if walls.row_start.len() == n + 1 {
-        // an entry's particle is the row it belongs to
-        for (h, &i) in walls.history.iter().zip(&walls.particle) {
-            tally[i as usize] += u32::from(h.count > 0);
+    let has_walls = walls.row_start.len() == n + 1;
+    let per = scatter_range_len(n);
+    let mut counts = vec![0.0; n];
+    counts.par_chunks_mut(per).enumerate().for_each(|(p, out)| {
+        let (j0, len) = (p * per, out.len());
+        let mut tally = vec![0u32; len];
+        for &(k, i) in pairs.touching_pairs.iter().flatten() {
+            let (oi, oj) = (
+                (i as usize).wrapping_sub(j0),
+                (pairs.partner[k as usize] as usize).wrapping_sub(j0),
+            );
+            if oi < len {
+                tally[oi] += 1;
+            }
+            if oj < len {
+                tally[oj] += 1;
+            }
         }
-    }
-    tally.into_iter().map(|c| f64::from(c.max(1))).collect()
+        if has_walls {
+            // the entries of particles j0..j0 + len (an entry's particle is its row)
+            let entries = walls.row_start[j0] as usize..walls.row_start[j0 + len] as usize;
+            for (h, &i) in walls.history[entries.clone()]
+                .iter()
+                .zip(&walls.particle[entries])
+            {
+                tally[i as usize - j0] += u32::from(h.count > 0);
+            }
+        }
+        for (c, t) in out.iter_mut().zip(tally) {
+            *c = f64::from(t.max(1));
+        }
+    });
+    counts
 }
 
 /// Sets the rolling-resistance couple of every touching pair and wall entry (zero for
