@@ -28,6 +28,7 @@ pub fn cohesion_pass(
 ) {
     // the pulls change the pair results after the pair pass summed the rows
     pairs.row_sum.clear();
+    pairs.couple_row_sum.clear();
     if pairs.cohesion.len() != pairs.len() {
         pairs.cohesion = vec![0.0; pairs.len()];
     }

@@ -111,6 +111,14 @@ pub fn pair_pass_with_rolling(
     } else {
         list.row_sum.clear();
     }
+    // the rows' couples summed beside their results: zeroed here, added to by this pass
+    // (EPSD) or by the rolling pass's cap (constant torque)
+    let couple_sums = opt.row_sums && rolling.is_some();
+    if couple_sums {
+        list.couple_row_sum.resize(rows, Vec3::ZERO);
+    } else {
+        list.couple_row_sum.clear();
+    }
     // one material for all: a fold rather than a search, so that it vectorises
     let uniform = store.material.first().and_then(|&m0| {
         let mixed = store.material.iter().fold(0u16, |acc, &m| acc | (m ^ m0));
@@ -125,6 +133,7 @@ pub fn pair_pass_with_rolling(
         spring: DisjointSlice::new(&mut list.spring),
         result: DisjointSlice::new(&mut list.result),
         row_sum: opt.row_sums.then(|| DisjointSlice::new(&mut list.row_sum)),
+        couple_row_sum: couple_sums.then(|| DisjointSlice::new(&mut list.couple_row_sum)),
         rolling: rolling.map(|&settings| LaneRolling {
             settings,
             couple: DisjointSlice::new(&mut list.couple),
@@ -162,6 +171,10 @@ pub fn pair_pass_with_rolling(
                 if let Some(sums) = &ctx.row_sum {
                     // SAFETY: row i is this task's.
                     unsafe { sums.write(i, PairResult::default()) };
+                }
+                if let Some(sums) = &ctx.couple_row_sum {
+                    // SAFETY: as above.
+                    unsafe { sums.write(i, Vec3::ZERO) };
                 }
                 let [x, y, z, r] = sphere[i].to_array();
                 let centre = [x, y, z, -r].map(f64x4::splat);
@@ -250,6 +263,7 @@ unsafe fn candidate_lanes(
 /// The pairs must be in bounds and belong to rows only the calling task visits.
 #[inline(always)]
 unsafe fn touching_flags(touching: &DisjointSlice<bool>, k: usize, n: usize) -> u32 {
+    const { assert!(LANES == 4, "the flags are read as four bytes") };
     if n == LANES {
         // SAFETY: the four flags are in bounds and this task's; a bool is one byte, 0
         // or 1, so the four read as one u32 hold bits 0, 8, 16, 24.
@@ -258,10 +272,13 @@ unsafe fn touching_flags(touching: &DisjointSlice<bool>, k: usize, n: usize) -> 
         // products land on bits 3, 10, 11, 17, 18 and 19, so nothing carries into them
         (v.wrapping_mul(0x0102_0408) >> 24) & 0xf
     } else {
-        // SAFETY: the caller's contract.
-        (0..n).fold(0, |bits, l| {
-            bits | (u32::from(unsafe { *touching.get_mut_unchecked(k + l) }) << l)
-        })
+        // lanes past n read pair k + n − 1 again and are masked off: no loop, no branch
+        let flag = |l: usize| {
+            // SAFETY: the caller's contract (k + min(l, n − 1) is one of the n pairs).
+            let f = unsafe { *touching.get_mut_unchecked(k + l.min(n - 1)) };
+            u32::from(f & (l < n)) << l
+        };
+        flag(0) | flag(1) | flag(2) | flag(3)
     }
 }
 
@@ -279,6 +296,8 @@ struct LaneContext<'a> {
     /// Each row's running sum, started at zero at the row and added to in pair order
     /// (only when the options ask for row sums).
     row_sum: Option<DisjointSlice<'a, PairResult>>,
+    /// Each row's couples summed likewise ([`PairList::couple_row_sum`]), when asked.
+    couple_row_sum: Option<DisjointSlice<'a, Vec3>>,
     /// The rolling couples, when this pass gives them.
     rolling: Option<LaneRolling<'a>>,
     opt: LsdOptions,
@@ -404,6 +423,9 @@ impl LaneContext<'_> {
                     (Some(roll), Some(RollingLanesOut::Couples(couple, spring))) => {
                         roll.couple.write_unchecked(k, couple[l]);
                         roll.spring.write_unchecked(k, spring[l]);
+                        if let Some(sums) = &self.couple_row_sum {
+                            *sums.get_mut_unchecked(i) += couple[l];
+                        }
                     }
                     (Some(roll), Some(RollingLanesOut::Frames(w, limit))) => {
                         roll.couple.write_unchecked(k, w[l]);

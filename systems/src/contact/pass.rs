@@ -179,6 +179,9 @@ fn gather_listed(
         }
         cs
     };
+    // the rows' couples summed by the pair and rolling passes, or summed here; the same
+    // bits: the separated pairs' couples they leave out are +0
+    let couple_sums = (pairs.couple_row_sum.len() == sums.len()).then_some(&pairs.couple_row_sum);
     let seed = |i: usize, f: &mut Vec3, m: &mut Vec3, nf: &mut f64| {
         let r = &sums[i];
         (*f, *m, *nf) = (r.force, r.moment, r.normal_force);
@@ -190,7 +193,7 @@ fn gather_listed(
             .with_min_len(1024)
             .for_each(|(i, (f, m, nf, c))| {
                 seed(i, f, m, nf);
-                *c = row_couple(i);
+                *c = couple_sums.map_or_else(|| row_couple(i), |sums| sums[i]);
             });
     } else {
         (&mut *force, &mut *torque, &mut *normal_force)

@@ -372,10 +372,15 @@ fn cap_pair_couples(
         couple,
         rolling_limit,
         touching_pairs,
+        couple_row_sum,
         ..
     } = pairs;
     let (partner, limit, inv_inertia) = (&*partner, &*rolling_limit, &store.inv_inertia);
     let couple = DisjointSlice::new(couple);
+    // the rows' sums the pair pass zeroed (when it sums rows), each listed pair's capped
+    // couple added at its row in list order: pair order within each row
+    let rows = store.len();
+    let row_sums = (couple_row_sum.len() == rows).then(|| DisjointSlice::new(couple_row_sum));
     // one list per task of the pair pass, each of its own rows' pairs: disjoint writes
     touching_pairs.par_iter().for_each(|listed| {
         for group in listed.chunks(LANES) {
@@ -396,8 +401,14 @@ fn cap_pair_couples(
             )
             .to_vecs();
             for (l, &k) in ks.iter().enumerate().take(group.len()) {
-                // SAFETY: as above.
-                unsafe { couple.write(k, capped[l]) };
+                // SAFETY: as above; row i of a listed pair is the listing task's alone, and
+                // `write` and `get_mut` check the bounds.
+                unsafe {
+                    couple.write(k, capped[l]);
+                    if let Some(sums) = &row_sums {
+                        *sums.get_mut(is[l]) += capped[l];
+                    }
+                }
             }
         }
     });

@@ -43,6 +43,10 @@ pub struct PairList {
     /// force), written by the pair pass when no later pass changes the results (empty
     /// otherwise): the gather then reads one record instead of the row.
     pub row_sum: Vec<PairResult>,
+    /// Per particle, the sum of its row's couples in pair order, when the pair pass does
+    /// the pairs' rolling part and sums the rows (EPSD's couples added by the pair pass,
+    /// constant torque's capped couples by the rolling pass); empty otherwise.
+    pub couple_row_sum: Vec<Vec3>,
     /// Pure couples on i (j gets the opposite), N·m, e.g. rolling resistance. Empty
     /// unless a plugin that produces couples allocates it (see [`PairList::enable_couples`]).
     pub couple: Vec<Vec3>,
@@ -132,6 +136,7 @@ impl PairList {
             damping: vec![0.0; m],
             result: vec![PairResult::default(); m],
             row_sum: Vec::new(),
+            couple_row_sum: Vec::new(),
             couple: Vec::new(),
             cohesion: Vec::new(),
             rolling_spring: Vec::new(),
