@@ -71,8 +71,8 @@ pub fn pair_pass_with_rolling(
     // The pass indexes the store by row i and partner j and the list by pair k without
     // per-access bounds checks; these checks, once per pass, are what makes that sound:
     // every per-particle array has `rows` entries, every per-pair array at least as many
-    // as the rows' ranges reach, and each partner j is checked below rows where it is
-    // first read (the candidate loop).
+    // as the rows' ranges reach, and each task checks that its pairs' partners are below
+    // rows (their largest) before it reads any.
     assert!(
         [
             store.vel.len(),
@@ -452,7 +452,7 @@ impl LaneContext<'_> {
     ) -> RollingLanesOut {
         let s = self.store;
         // SAFETY: the caller's contract; rows i, partners j and pairs k in bounds (checked
-        // in pair_pass_with_rolling and the candidate loop).
+        // in pair_pass_with_rolling and per task).
         let inv_inertia = |i: usize| unsafe { *s.inv_inertia.get_unchecked(i) };
         let inv_mass = |i: usize| unsafe { *s.inv_mass.get_unchecked(i) };
         let lanes_in = RollingPairLanes {
@@ -509,7 +509,7 @@ impl LaneContext<'_> {
         let s = self.store;
         // SAFETY (every unchecked read below): rows i and partners j are below the store's
         // length and pairs k below the list's, as pair_pass_with_rolling checked once
-        // and the candidate loop checked each j.
+        // and each task checked its partners.
         let at = |v: &[Vec3], i: usize| unsafe { *v.get_unchecked(i) };
         let js: [usize; LANES] =
             std::array::from_fn(|l| unsafe { *self.partner.get_unchecked(lanes[l].0) } as usize);
